@@ -1,0 +1,33 @@
+cmake_minimum_required(VERSION 3.22)
+# C is needed: PCL's config pulls VTK's, whose MPI component checks the C compiler.
+project(tilam VERSION 0.1.0 DESCRIPTION "Terrain-inclination-aided 3D localization and mapping" LANGUAGES C CXX)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(TilamTargets)
+include(GNUInstallDirs)
+
+option(TILAM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
+option(TILAM_BUILD_TESTS "Build the test suite" ON)
+set(TILAM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "Real third-party data used by tests and benchmarks (read in place, never copied)")
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(Threads REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Network SerialPort WebSockets Charts Test)
+
+add_subdirectory(core)
+add_subdirectory(io)
+add_subdirectory(drivers)
+add_subdirectory(widgets)
+add_subdirectory(app)
+add_subdirectory(resources)
+
+if(TILAM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+include(TilamPackaging)

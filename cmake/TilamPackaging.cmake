@@ -1,0 +1,1 @@
+# CPack configuration (filled in below)

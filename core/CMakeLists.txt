@@ -1,0 +1,11 @@
+# tilam::core -- data model and algorithms. Eigen and the standard library only: no Qt, VTK or PCL
+# (tests/core/layering checks this).
+tilam_library(core SOURCES
+  src/point_cloud.cpp
+  src/robot.cpp
+  src/rotation.cpp
+  src/scan.cpp
+  src/session.cpp
+  src/trajectory.cpp
+)
+target_link_libraries(tilam_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb Threads::Threads)

@@ -1,0 +1,15 @@
+# tilam::io -- file formats and the session store. PCL is a private dependency: its headers stay in .cpp files.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+
+tilam_library(io SOURCES
+  src/atomic_file.cpp
+  src/csv.cpp
+  src/pcd.cpp
+  src/session_store.cpp
+  src/tum.cpp
+)
+target_link_libraries(tilam_io
+  PUBLIC tilam::core
+  PRIVATE nlohmann_json::nlohmann_json ${PCL_LIBRARIES})
+target_include_directories(tilam_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(tilam_io PRIVATE ${PCL_DEFINITIONS})

@@ -1,0 +1,16 @@
+tilam_add_test(core_tests
+  SOURCES rotation_test.cpp scan_test.cpp point_cloud_test.cpp session_test.cpp
+  LIBS tilam::core
+  LABELS core)
+
+# The architecture check: core/ must not include Qt, VTK or PCL (DESIGN.md §2).
+add_test(NAME Layering.CoreIncludesNoQtVtkPcl
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
+set_tests_properties(Layering.CoreIncludesNoQtVtkPcl PROPERTIES LABELS core)
+
+# ... and the check can fail: on a fixture tree whose core/ includes <QString> it must report an error.
+add_test(NAME Layering.CheckRejectsQtInCore
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
+set_tests_properties(Layering.CheckRejectsQtInCore PROPERTIES
+  PASS_REGULAR_EXPRESSION "core/src/bad.cpp: #include <QString>" LABELS core)

@@ -1,0 +1,2 @@
+#include <QString>
+#include "tilam/core/result.h"
