@@ -31,3 +31,11 @@ if(TILAM_BUILD_TESTS)
 endif()
 
 include(TilamPackaging)
+
+find_program(CLANG_FORMAT_EXECUTABLE NAMES clang-format clang-format-14)
+if(CLANG_FORMAT_EXECUTABLE)
+  add_custom_target(format-check
+    COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DCLANG_FORMAT=${CLANG_FORMAT_EXECUTABLE}
+            -P ${PROJECT_SOURCE_DIR}/cmake/FormatCheck.cmake
+    COMMENT "Checking C++ formatting against .clang-format")
+endif()

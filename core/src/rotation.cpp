@@ -1,6 +1,5 @@
 #include "tilam/core/rotation.h"
 
-#include <algorithm>
 #include <cmath>
 
 namespace tilam {
@@ -19,11 +18,12 @@ Eigen::Matrix3d rotationFromEuler(const EulerZYX& e) {
 }
 
 EulerZYX eulerFromRotation(const Eigen::Matrix3d& R) {
-  // R(2,0) = -sin(pitch); R(2,1)/R(2,2) = tan(roll); R(1,0)/R(0,0) = tan(yaw).
+  // R(2,0) = -sin(pitch), hypot(R(0,0), R(1,0)) = cos(pitch) >= 0; R(2,1)/R(2,2) = tan(roll);
+  // R(1,0)/R(0,0) = tan(yaw). atan2 keeps pitch well conditioned near +-pi/2, where asin is not.
   EulerZYX e;
-  const double s = std::clamp(-R(2, 0), -1.0, 1.0);
-  e.pitch_rad = std::asin(s);
-  if (std::abs(s) > 1.0 - 1e-12) {
+  const double cos_pitch = std::hypot(R(0, 0), R(1, 0));
+  e.pitch_rad = std::atan2(-R(2, 0), cos_pitch);
+  if (cos_pitch < 1e-10) {
     // Gimbal lock: only yaw -/+ roll is observable; put it all in yaw.
     e.roll_rad = 0.0;
     e.yaw_rad = std::atan2(-R(0, 1), R(1, 1));

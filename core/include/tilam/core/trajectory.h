@@ -1,6 +1,7 @@
 #pragma once
 // Time-stamped poses and positions.
 
+#include <optional>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -21,6 +22,10 @@ struct Marker {
   double t_s = 0.0;
   Eigen::Vector3d position_W = Eigen::Vector3d::Zero();
 };
+
+/// The pose at time t: linear in translation, slerp in rotation between the two samples around t.
+/// Empty when t is outside [front().t_s, back().t_s] or the trajectory is empty. O(log n).
+std::optional<Eigen::Isometry3d> interpolatePose(const Trajectory& trajectory, double t_s);
 
 /// Length of the polyline through the trajectory's positions, metres.
 double pathLength(const Trajectory& trajectory);

@@ -1,0 +1,12 @@
+#pragma once
+// The tilam subcommands. Each add* function registers its options on `app` and a callback that runs the
+// command and stores its exit code in `exit_code`.
+
+#include <CLI/CLI.hpp>
+
+namespace tilam::cli {
+
+void addSimulateCommand(CLI::App& app, int& exit_code);
+void addInfoCommand(CLI::App& app, int& exit_code);
+
+}  // namespace tilam::cli

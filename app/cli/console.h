@@ -1,0 +1,38 @@
+#pragma once
+// What the command line shares: exit codes, error lines, a progress bar.
+
+#include <string>
+
+#include "tilam/core/progress.h"
+
+namespace tilam::cli {
+
+/// Exit codes of every tilam command.
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitFailure = 1,  ///< the work failed; one line on stderr names the input
+  kExitUsage = 2,    ///< the command line was wrong
+};
+
+/// Prints "tilam: <message>" to stderr and returns kExitFailure.
+int fail(const std::string& message);
+
+/// A progress bar on stderr when stderr is a terminal (redrawn in place), nothing otherwise.
+/// `label` names the work ("simulate"). The bar is cleared when the object is destroyed.
+class ProgressBar {
+ public:
+  explicit ProgressBar(std::string label);
+  ~ProgressBar();
+  ProgressBar(const ProgressBar&) = delete;
+  ProgressBar& operator=(const ProgressBar&) = delete;
+
+  /// The callback to hand to library functions.
+  ProgressCallback callback();
+
+ private:
+  std::string label_;
+  bool enabled_;
+  int last_permille_ = -1;
+};
+
+}  // namespace tilam::cli

@@ -1,0 +1,36 @@
+// tilam: the command line of TILAM. Exit codes: 0 success, 1 failure (one line on stderr naming the input),
+// 2 usage error.
+#include <exception>
+#include <iostream>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "cli/console.h"
+#include "tilam/app/version.h"
+
+int main(int argc, char** argv) {
+  using namespace tilam::cli;
+  CLI::App app{"tilam: terrain-inclination-aided 3D localization and mapping for outdoor ground robots.\n"
+               "Simulates, inspects and processes stop-scan-go sessions (turntable LMS200 + IMU + encoders).",
+               "tilam"};
+  app.set_version_flag("--version", std::string("tilam ") + TILAM_VERSION);
+  app.require_subcommand(1);
+  app.footer("Run 'tilam COMMAND --help' for the options of a command.\n"
+             "Exit codes: 0 success, 1 failure (the message names the input), 2 usage error.");
+
+  int exit_code = kExitOk;
+  addSimulateCommand(app, exit_code);
+  addInfoCommand(app, exit_code);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kExitOk : kExitUsage;
+  } catch (const std::exception& e) {
+    // A broken precondition inside the libraries: a bug, but still one line and a failure code.
+    return fail(std::string("internal error: ") + e.what());
+  }
+  return exit_code;
+}

@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# The README's demo: installs what is missing, builds (Release), simulates the paper scenario into
+# demo-session/, prints what is in it, and opens it in the inspector -- in a window when there is a
+# display, otherwise as screenshots in demo-output/.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+
+packaging/bootstrap.sh
+
+cmake --preset release
+cmake --build --preset release -j "$(nproc)"
+bin=build/release/app
+
+"${bin}/tilam" simulate --scenario paper --seed 1 --out demo-session --force
+"${bin}/tilam" info demo-session
+
+if [ -n "${DISPLAY:-}" ]; then
+  exec "${bin}/tilam-inspector" demo-session
+fi
+mkdir -p demo-output
+xvfb-run -a -s "-screen 0 1920x1200x24" \
+  "${bin}/tilam-inspector" demo-session --screenshot demo-output/map.png --size 1280x800
+echo "no display: screenshots are in demo-output/"

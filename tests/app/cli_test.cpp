@@ -1,0 +1,176 @@
+// The tilam command line, run as a subprocess: exit codes, messages, determinism, bad sessions.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Run {
+  int exit_code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR) / name;
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+// Runs `tilam ARGS` with stdout and stderr captured in files next to the test's scratch dir.
+Run tilam(const std::string& args) {
+  const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR);
+  fs::create_directories(dir);
+  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
+  const std::string cmd = std::string("'") + TILAM_CLI + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const int status = std::system(cmd.c_str());
+  Run r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+// Every regular file below `dir`, relative path -> bytes.
+std::map<std::string, std::string> tree(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = slurp(e.path());
+  }
+  return files;
+}
+
+void truncateFile(const fs::path& p, double keep_fraction) {
+  const auto size = fs::file_size(p);
+  fs::resize_file(p, static_cast<std::uintmax_t>(static_cast<double>(size) * keep_fraction));
+}
+
+class SimulatedSession : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = scratch("paper-seed3") / "session";
+    const Run r = tilam("simulate --scenario paper --seed 3 --out '" + dir_.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+  }
+  // A fresh copy of the simulated session, to damage.
+  static fs::path copy(const std::string& name) {
+    const fs::path target = scratch(name) / "session";
+    fs::copy(dir_, target, fs::copy_options::recursive);
+    return target;
+  }
+  static inline fs::path dir_;
+};
+
+TEST(Cli, HelpAndVersionExitZero) {
+  Run help = tilam("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.out.find("simulate"), std::string::npos);
+  EXPECT_NE(help.out.find("info"), std::string::npos);
+  Run version = tilam("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.out.find("tilam "), std::string::npos);
+}
+
+TEST(Cli, UsageErrorsExitTwo) {
+  EXPECT_EQ(tilam("").exit_code, 2);
+  EXPECT_EQ(tilam("frobnicate").exit_code, 2);
+  EXPECT_EQ(tilam("simulate --seed 1").exit_code, 2);  // --out missing
+  EXPECT_EQ(tilam("simulate --out x --seed minus-one").exit_code, 2);
+}
+
+TEST(Cli, UnknownScenarioFailsWithTheValidNames) {
+  const fs::path dir = scratch("unknown-scenario");
+  Run r = tilam("simulate --scenario moon --out '" + (dir / "s").string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("moon"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("paper"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "s"));
+}
+
+TEST(Cli, InfoOnMissingDirectoryNamesIt) {
+  Run r = tilam("info /nonexistent/tilam-session");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/tilam-session"), std::string::npos) << r.err;
+}
+
+TEST_F(SimulatedSession, SameSeedGivesIdenticalBytes) {
+  const fs::path again = scratch("paper-seed3-again") / "session";
+  Run r = tilam("simulate --scenario paper --seed 3 --out '" + again.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto a = tree(dir_), b = tree(again);
+  ASSERT_FALSE(a.empty());
+  EXPECT_EQ(a.size(), b.size());
+  for (const auto& [name, bytes] : a) {
+    ASSERT_TRUE(b.count(name)) << name;
+    EXPECT_TRUE(bytes == b.at(name)) << name << " differs";
+  }
+}
+
+TEST_F(SimulatedSession, OtherSeedGivesOtherScans) {
+  const fs::path other = scratch("paper-seed4") / "session";
+  ASSERT_EQ(tilam("simulate --scenario paper --seed 4 --out '" + other.string() + "'").exit_code, 0);
+  EXPECT_NE(slurp(dir_ / "scans" / "000.pcd"), slurp(other / "scans" / "000.pcd"));
+}
+
+TEST_F(SimulatedSession, ExistingOutputIsKeptWithoutForce) {
+  const std::string before = slurp(dir_ / "session.json");
+  Run r = tilam("simulate --scenario paper --seed 9 --out '" + dir_.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(dir_.string()), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir_ / "session.json"), before);
+}
+
+TEST_F(SimulatedSession, InfoDescribesTheSession) {
+  Run r = tilam("info '" + dir_.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* word : {"scans", "points", "duration", "path length", "imu.csv", "odom.csv", "ground_truth.csv"}) {
+    EXPECT_NE(r.out.find(word), std::string::npos) << "missing '" << word << "' in:\n" << r.out;
+  }
+}
+
+TEST_F(SimulatedSession, InfoOnTruncatedManifestFailsNamingIt) {
+  const fs::path s = copy("truncated-manifest");
+  truncateFile(s / "session.json", 0.5);
+  Run r = tilam("info '" + s.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("session.json"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "partial output: " << r.out;
+}
+
+TEST_F(SimulatedSession, InfoOnTruncatedScanFailsNamingIt) {
+  const fs::path s = copy("truncated-scan");
+  truncateFile(s / "scans" / "001.pcd", 0.7);
+  Run r = tilam("info '" + s.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("001.pcd"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "partial output: " << r.out;
+}
+
+TEST_F(SimulatedSession, InfoOnCorruptCsvRowNamesFileAndLine) {
+  const fs::path s = copy("corrupt-imu");
+  std::string imu = slurp(s / "imu.csv");
+  const auto third_line = imu.find('\n', imu.find('\n', imu.find('\n') + 1) + 1) + 1;
+  imu.insert(third_line, "12.5,nan,0,0,0,0,0\n");
+  std::ofstream(s / "imu.csv", std::ios::binary) << imu;
+  Run r = tilam("info '" + s.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("imu.csv:4"), std::string::npos) << r.err;
+}
+
+}  // namespace
