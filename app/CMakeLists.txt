@@ -13,7 +13,7 @@ add_executable(tilam
   cli/simulate_command.cpp
 )
 tilam_target_defaults(tilam)
-target_link_libraries(tilam PRIVATE tilam::drivers tilam_app_common CLI11::CLI11)
+target_link_libraries(tilam PRIVATE tilam::drivers tilam_app_common CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # tilam-inspector: the desktop application.
 add_executable(tilam-inspector inspector/main.cpp)

@@ -1,6 +1,10 @@
 # tilam::drivers -- device protocols, transports and the simulator backend (drivers/sim).
 tilam_library(drivers SOURCES
-  src/sim/world.cpp
+  src/sim/laser.cpp
+  src/sim/path.cpp
+  src/sim/robot_on_terrain.cpp
   src/sim/simulator.cpp
+  src/sim/world.cpp
+  src/sim/world_generator.cpp
 )
 target_link_libraries(tilam_drivers PUBLIC tilam::io PRIVATE TBB::tbb)

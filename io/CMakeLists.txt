@@ -1,11 +1,15 @@
-# tilam::io -- file formats and the session store. PCL is a private dependency: its headers stay in .cpp files.
+# tilam::io -- file formats and the session store. PCL is a private dependency: its headers stay in .cpp files
+# (today only pcd.cpp, for PCL's LZF decompressor).
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 
 tilam_library(io SOURCES
   src/atomic_file.cpp
-  src/csv.cpp
+  src/csv_logs.cpp
+  src/json_document.cpp
   src/pcd.cpp
+  src/session_manifest.cpp
   src/session_store.cpp
+  src/text.cpp
   src/tum.cpp
 )
 target_link_libraries(tilam_io

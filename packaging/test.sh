@@ -9,6 +9,7 @@ packaging/bootstrap.sh
 jobs=$(nproc)
 cmake --preset ci
 cmake --build --preset ci -j "${jobs}"
+cmake --build --preset ci --target format-check
 
 # One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections.
 xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \

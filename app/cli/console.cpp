@@ -26,9 +26,8 @@ ProgressCallback ProgressBar::callback() {
     last_permille_ = permille;
     constexpr int kWidth = 30;
     const int filled = permille * kWidth / 1000;
-    std::fprintf(stderr, "\r\033[K%s [%.*s%*s] %3d%% %.*s", label_.c_str(), filled,
-                 "##############################", kWidth - filled, "", permille / 10,
-                 static_cast<int>(step.size()), step.data());
+    std::fprintf(stderr, "\r\033[K%s [%.*s%*s] %3d%% %.*s", label_.c_str(), filled, "##############################",
+                 kWidth - filled, "", permille / 10, static_cast<int>(step.size()), step.data());
     std::fflush(stderr);
     return true;
   };

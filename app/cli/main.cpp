@@ -11,13 +11,15 @@
 
 int main(int argc, char** argv) {
   using namespace tilam::cli;
-  CLI::App app{"tilam: terrain-inclination-aided 3D localization and mapping for outdoor ground robots.\n"
-               "Simulates, inspects and processes stop-scan-go sessions (turntable LMS200 + IMU + encoders).",
-               "tilam"};
+  CLI::App app{
+      "tilam: terrain-inclination-aided 3D localization and mapping for outdoor ground robots.\n"
+      "Simulates, inspects and processes stop-scan-go sessions (turntable LMS200 + IMU + encoders).",
+      "tilam"};
   app.set_version_flag("--version", std::string("tilam ") + TILAM_VERSION);
   app.require_subcommand(1);
-  app.footer("Run 'tilam COMMAND --help' for the options of a command.\n"
-             "Exit codes: 0 success, 1 failure (the message names the input), 2 usage error.");
+  app.footer(
+      "Run 'tilam COMMAND --help' for the options of a command.\n"
+      "Exit codes: 0 success, 1 failure (the message names the input), 2 usage error.");
 
   int exit_code = kExitOk;
   addSimulateCommand(app, exit_code);

@@ -44,8 +44,8 @@ int runSimulate(const SimulateOptions& options) {
   std::size_t points = 0;
   for (const Scan& scan : session->scans) points += scan.cloud_L.size();
   std::cout << "wrote " << options.out << ": scenario " << options.scenario << ", seed " << options.seed << ", "
-            << session->scans.size() << " scans, " << points << " points, " << session->imu.size()
-            << " IMU samples, " << session->markers.size() << " markers\n";
+            << session->scans.size() << " scans, " << points << " points, " << session->imu.size() << " IMU samples, "
+            << session->markers.size() << " markers\n";
   return kExitOk;
 }
 
@@ -64,8 +64,7 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--out", options->out, "Session directory to create")->required();
   cmd->add_option("--scan-spacing", options->scan_spacing_m,
                   "Distance driven between two scans, metres (default: the scenario's)");
-  cmd->add_option("--noise-scale", options->noise_scale,
-                  "Multiplies every sensor noise (0 = noise-free, default: 1)")
+  cmd->add_option("--noise-scale", options->noise_scale, "Multiplies every sensor noise (0 = noise-free, default: 1)")
       ->check(CLI::Range(0.0, 100.0));
   cmd->add_flag("--force", options->force, "Replace the output directory if it already holds a session");
   cmd->callback([options, &exit_code] { exit_code = runSimulate(*options); });

@@ -7,10 +7,10 @@
 #include <regex>
 #include <string>
 
+#include <QVTKOpenGLNativeWidget.h>
 #include <CLI/CLI.hpp>
 #include <QApplication>
 #include <QSurfaceFormat>
-#include <QVTKOpenGLNativeWidget.h>
 
 #include "tilam/app/version.h"
 #include "tilam/widgets/cloud_view.h"
@@ -26,12 +26,14 @@ int fail(const std::string& message) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"tilam-inspector: review TILAM sessions in 3D (scans, ground split, trajectories, map).", "tilam-inspector"};
+  CLI::App cli{"tilam-inspector: review TILAM sessions in 3D (scans, ground split, trajectories, map).",
+               "tilam-inspector"};
   cli.set_version_flag("--version", std::string("tilam-inspector ") + TILAM_VERSION);
   std::string session, screenshot, size = "1280x800";
   cli.add_option("SESSION", session, "Session directory to open");
-  cli.add_option("--screenshot", screenshot, "Render the view to this PNG file and exit (needs an X display; "
-                                             "use xvfb-run on a headless machine)");
+  cli.add_option("--screenshot", screenshot,
+                 "Render the view to this PNG file and exit (needs an X display; "
+                 "use xvfb-run on a headless machine)");
   cli.add_option("--size", size, "Size of the rendered view, WIDTHxHEIGHT pixels")->capture_default_str();
   try {
     cli.parse(argc, argv);
@@ -40,7 +42,8 @@ int main(int argc, char** argv) {
   }
   std::smatch m;
   const std::regex size_pattern("([1-9][0-9]{1,4})x([1-9][0-9]{1,4})");
-  if (!std::regex_match(size, m, size_pattern)) return (std::cerr << "--size: expected WIDTHxHEIGHT, got '" << size << "'\n", 2);
+  if (!std::regex_match(size, m, size_pattern))
+    return (std::cerr << "--size: expected WIDTHxHEIGHT, got '" << size << "'\n", 2);
   const int width = std::stoi(m[1]), height = std::stoi(m[2]);
   if (!screenshot.empty() && session.empty()) return (std::cerr << "--screenshot needs a SESSION\n", 2);
   if (std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr)
@@ -54,8 +57,10 @@ int main(int argc, char** argv) {
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));
 
   tilam::widgets::MainWindow window;
-  if (!screenshot.empty()) window.cloudView()->setFixedSize(width, height);
-  else window.resize(width, height);
+  if (!screenshot.empty())
+    window.cloudView()->setFixedSize(width, height);
+  else
+    window.resize(width, height);
   window.show();
   if (!session.empty()) {
     if (tilam::Status s = window.openSession(session); !s) return fail(s.message());

@@ -14,8 +14,8 @@ void PointCloud::reserve(std::size_t n) {
 Status PointCloud::validate() const {
   const auto check = [&](std::size_t n, const char* name) -> Status {
     if (n != 0 && n != points.size())
-      return Error(std::string("point cloud: attribute '") + name + "' has " + std::to_string(n) +
-                   " values for " + std::to_string(points.size()) + " points");
+      return Error(std::string("point cloud: attribute '") + name + "' has " + std::to_string(n) + " values for " +
+                   std::to_string(points.size()) + " points");
     return Status::ok();
   };
   if (auto s = check(intensity.size(), "intensity"); !s) return s;

@@ -18,8 +18,7 @@ std::string_view toString(ScanAngleConvention convention) {
 Result<ScanAngleConvention> scanAngleConventionFromString(std::string_view name) {
   if (name == "paper-equations") return ScanAngleConvention::PaperEquations;
   if (name == "paper-text") return ScanAngleConvention::PaperText;
-  return Error("unknown scan angle convention '" + std::string(name) +
-               "', expected 'paper-equations' or 'paper-text'");
+  return Error("unknown scan angle convention '" + std::string(name) + "', expected 'paper-equations' or 'paper-text'");
 }
 
 Eigen::Vector3d laserPointFromRaw(double range_m, double beam_rad, double turntable_rad,

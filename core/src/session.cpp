@@ -9,8 +9,8 @@ namespace {
 // An error unless lo <= value <= hi (and finite); `what` names the field, e.g. "laser.range_max_m".
 Status requireInRange(const char* what, double value, double lo, double hi) {
   if (!std::isfinite(value) || value < lo || value > hi)
-    return Error(std::string(what) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
-                 "], is " + std::to_string(value));
+    return Error(std::string(what) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], is " +
+                 std::to_string(value));
   return Status::ok();
 }
 
@@ -62,8 +62,7 @@ Status SessionManifest::validate() const {
   TILAM_RETURN_IF_ERROR(odometry.validate());
   TILAM_RETURN_IF_ERROR(requireInRange("nominal_speed_m_s", nominal_speed_m_s, 0.0, 100.0));
   for (std::size_t i = 0; i < planned_path_W.size(); ++i) {
-    if (!planned_path_W[i].allFinite())
-      return Error("planned_path[" + std::to_string(i) + "] is not finite");
+    if (!planned_path_W[i].allFinite()) return Error("planned_path[" + std::to_string(i) + "] is not finite");
   }
   for (std::size_t i = 0; i < scans.size(); ++i) {
     const ScanRecord& s = scans[i];

@@ -3,8 +3,8 @@
 
 #include <cstdio>
 #include <filesystem>
-#include <map>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
 
@@ -14,7 +14,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Run {
+struct CommandRun {
   int exit_code = -1;
   std::string out, err;
 };
@@ -26,21 +26,28 @@ std::string slurp(const fs::path& p) {
   return s.str();
 }
 
+// ctest runs each case as its own process, in parallel: every case works in a directory of its own.
+fs::path caseDir() {
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  return fs::path(TILAM_TEST_OUTPUT_DIR) / (std::string(info->test_suite_name()) + "." + info->name());
+}
+
 fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR) / name;
+  const fs::path dir = caseDir() / name;
   fs::remove_all(dir);
   fs::create_directories(dir);
   return dir;
 }
 
 // Runs `tilam ARGS` with stdout and stderr captured in files next to the test's scratch dir.
-Run tilam(const std::string& args) {
-  const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR);
+CommandRun tilam(const std::string& args) {
+  const fs::path dir = caseDir();
   fs::create_directories(dir);
   const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = std::string("'") + TILAM_CLI + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
+  const std::string cmd =
+      std::string("'") + TILAM_CLI + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
   const int status = std::system(cmd.c_str());
-  Run r;
+  CommandRun r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   r.out = slurp(out);
   r.err = slurp(err);
@@ -63,26 +70,26 @@ void truncateFile(const fs::path& p, double keep_fraction) {
 
 class SimulatedSession : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  void SetUp() override {
     dir_ = scratch("paper-seed3") / "session";
-    const Run r = tilam("simulate --scenario paper --seed 3 --out '" + dir_.string() + "'");
+    const CommandRun r = tilam("simulate --scenario paper --seed 3 --out '" + dir_.string() + "'");
     ASSERT_EQ(r.exit_code, 0) << r.err;
   }
   // A fresh copy of the simulated session, to damage.
-  static fs::path copy(const std::string& name) {
+  fs::path copy(const std::string& name) const {
     const fs::path target = scratch(name) / "session";
     fs::copy(dir_, target, fs::copy_options::recursive);
     return target;
   }
-  static inline fs::path dir_;
+  fs::path dir_;
 };
 
 TEST(Cli, HelpAndVersionExitZero) {
-  Run help = tilam("--help");
+  CommandRun help = tilam("--help");
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("simulate"), std::string::npos);
   EXPECT_NE(help.out.find("info"), std::string::npos);
-  Run version = tilam("--version");
+  CommandRun version = tilam("--version");
   EXPECT_EQ(version.exit_code, 0);
   EXPECT_NE(version.out.find("tilam "), std::string::npos);
 }
@@ -96,7 +103,7 @@ TEST(Cli, UsageErrorsExitTwo) {
 
 TEST(Cli, UnknownScenarioFailsWithTheValidNames) {
   const fs::path dir = scratch("unknown-scenario");
-  Run r = tilam("simulate --scenario moon --out '" + (dir / "s").string() + "'");
+  CommandRun r = tilam("simulate --scenario moon --out '" + (dir / "s").string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("moon"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("paper"), std::string::npos) << r.err;
@@ -104,14 +111,14 @@ TEST(Cli, UnknownScenarioFailsWithTheValidNames) {
 }
 
 TEST(Cli, InfoOnMissingDirectoryNamesIt) {
-  Run r = tilam("info /nonexistent/tilam-session");
+  CommandRun r = tilam("info /nonexistent/tilam-session");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("/nonexistent/tilam-session"), std::string::npos) << r.err;
 }
 
 TEST_F(SimulatedSession, SameSeedGivesIdenticalBytes) {
   const fs::path again = scratch("paper-seed3-again") / "session";
-  Run r = tilam("simulate --scenario paper --seed 3 --out '" + again.string() + "'");
+  CommandRun r = tilam("simulate --scenario paper --seed 3 --out '" + again.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto a = tree(dir_), b = tree(again);
   ASSERT_FALSE(a.empty());
@@ -130,14 +137,14 @@ TEST_F(SimulatedSession, OtherSeedGivesOtherScans) {
 
 TEST_F(SimulatedSession, ExistingOutputIsKeptWithoutForce) {
   const std::string before = slurp(dir_ / "session.json");
-  Run r = tilam("simulate --scenario paper --seed 9 --out '" + dir_.string() + "'");
+  CommandRun r = tilam("simulate --scenario paper --seed 9 --out '" + dir_.string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(dir_.string()), std::string::npos) << r.err;
   EXPECT_EQ(slurp(dir_ / "session.json"), before);
 }
 
 TEST_F(SimulatedSession, InfoDescribesTheSession) {
-  Run r = tilam("info '" + dir_.string() + "'");
+  CommandRun r = tilam("info '" + dir_.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* word : {"scans", "points", "duration", "path length", "imu.csv", "odom.csv", "ground_truth.csv"}) {
     EXPECT_NE(r.out.find(word), std::string::npos) << "missing '" << word << "' in:\n" << r.out;
@@ -147,7 +154,7 @@ TEST_F(SimulatedSession, InfoDescribesTheSession) {
 TEST_F(SimulatedSession, InfoOnTruncatedManifestFailsNamingIt) {
   const fs::path s = copy("truncated-manifest");
   truncateFile(s / "session.json", 0.5);
-  Run r = tilam("info '" + s.string() + "'");
+  CommandRun r = tilam("info '" + s.string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("session.json"), std::string::npos) << r.err;
   EXPECT_TRUE(r.out.empty()) << "partial output: " << r.out;
@@ -156,7 +163,7 @@ TEST_F(SimulatedSession, InfoOnTruncatedManifestFailsNamingIt) {
 TEST_F(SimulatedSession, InfoOnTruncatedScanFailsNamingIt) {
   const fs::path s = copy("truncated-scan");
   truncateFile(s / "scans" / "001.pcd", 0.7);
-  Run r = tilam("info '" + s.string() + "'");
+  CommandRun r = tilam("info '" + s.string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("001.pcd"), std::string::npos) << r.err;
   EXPECT_TRUE(r.out.empty()) << "partial output: " << r.out;
@@ -168,7 +175,7 @@ TEST_F(SimulatedSession, InfoOnCorruptCsvRowNamesFileAndLine) {
   const auto third_line = imu.find('\n', imu.find('\n', imu.find('\n') + 1) + 1) + 1;
   imu.insert(third_line, "12.5,nan,0,0,0,0,0\n");
   std::ofstream(s / "imu.csv", std::ios::binary) << imu;
-  Run r = tilam("info '" + s.string() + "'");
+  CommandRun r = tilam("info '" + s.string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("imu.csv:4"), std::string::npos) << r.err;
 }

@@ -18,9 +18,9 @@ void expectPoint(const Eigen::Vector3d& actual, double x, double y, double z) {
 // Hand-computed points for eq. 1-3 as printed: z = R sin g, y = R cos g cos f, x = R cos g sin f.
 TEST(ScanGeometry, PaperEquationsHandComputedPoints) {
   const auto c = ScanAngleConvention::PaperEquations;
-  expectPoint(laserPointFromRaw(2.0, 0.0, 0.0, c), 0.0, 2.0, 0.0);             // phi = 0 looks along +y_L
-  expectPoint(laserPointFromRaw(2.0, 0.0, 90.0 * kDeg, c), 2.0, 0.0, 0.0);     // phi = 90 along +x_L
-  expectPoint(laserPointFromRaw(2.0, 0.0, 180.0 * kDeg, c), 0.0, -2.0, 0.0);   // phi = 180 along -y_L
+  expectPoint(laserPointFromRaw(2.0, 0.0, 0.0, c), 0.0, 2.0, 0.0);            // phi = 0 looks along +y_L
+  expectPoint(laserPointFromRaw(2.0, 0.0, 90.0 * kDeg, c), 2.0, 0.0, 0.0);    // phi = 90 along +x_L
+  expectPoint(laserPointFromRaw(2.0, 0.0, 180.0 * kDeg, c), 0.0, -2.0, 0.0);  // phi = 180 along -y_L
   expectPoint(laserPointFromRaw(4.0, 30.0 * kDeg, 0.0, c), 0.0, 4.0 * std::sqrt(3.0) / 2.0, 2.0);
   // R = 10, gamma = -45, phi = 45: horizontal 10/sqrt2 split equally over x and y, z = -10/sqrt2.
   expectPoint(laserPointFromRaw(10.0, -45.0 * kDeg, 45.0 * kDeg, c), 5.0, 5.0, -10.0 / std::sqrt(2.0));

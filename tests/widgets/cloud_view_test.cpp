@@ -4,11 +4,11 @@
 #include <filesystem>
 #include <memory>
 
+#include <QVTKOpenGLNativeWidget.h>
+#include <gtest/gtest.h>
 #include <QApplication>
 #include <QImage>
 #include <QSurfaceFormat>
-#include <QVTKOpenGLNativeWidget.h>
-#include <gtest/gtest.h>
 
 namespace tilam::widgets {
 namespace {
@@ -58,9 +58,12 @@ PixelCounts countClassPixels(const QImage& image) {
   for (int y = 0; y < image.height(); ++y) {
     for (int x = 0; x < image.width(); ++x) {
       const QColor c = image.pixelColor(x, y);
-      if (c.green() > 150 && c.red() < 110 && c.blue() < 120) ++counts.green;
-      else if (c.red() > 180 && c.green() < 90 && c.blue() < 90) ++counts.red;
-      else ++counts.other;
+      if (c.green() > 150 && c.red() < 110 && c.blue() < 120)
+        ++counts.green;
+      else if (c.red() > 180 && c.green() < 90 && c.blue() < 90)
+        ++counts.red;
+      else
+        ++counts.other;
     }
   }
   return counts;

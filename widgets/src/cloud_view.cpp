@@ -1,6 +1,5 @@
 #include "tilam/widgets/cloud_view.h"
 
-#include <QVBoxLayout>
 #include <QVTKOpenGLNativeWidget.h>
 #include <vtkActor.h>
 #include <vtkCamera.h>
@@ -17,6 +16,7 @@
 #include <vtkSmartPointer.h>
 #include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
+#include <QVBoxLayout>
 
 #include <algorithm>
 #include <array>

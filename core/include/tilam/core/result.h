@@ -53,8 +53,8 @@ class [[nodiscard]] Status {
 template <class T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : data_(std::move(value)) {}        // NOLINT(google-explicit-constructor)
-  Result(Error error) : data_(std::move(error)) {}    // NOLINT(google-explicit-constructor)
+  Result(T value) : data_(std::move(value)) {}      // NOLINT(google-explicit-constructor)
+  Result(Error error) : data_(std::move(error)) {}  // NOLINT(google-explicit-constructor)
 
   bool isOk() const noexcept { return std::holds_alternative<T>(data_); }
   explicit operator bool() const noexcept { return isOk(); }
@@ -94,9 +94,9 @@ class [[nodiscard]] Result {
 
 /// Returns the Status of `expr` (a Status, or anything with operator bool and conversion to Status) from
 /// the enclosing function when it is an error.
-#define TILAM_RETURN_IF_ERROR(expr)       \
-  do {                                    \
+#define TILAM_RETURN_IF_ERROR(expr)                    \
+  do {                                                 \
     if (auto tilam_status_ = (expr); !tilam_status_) { \
-      return tilam_status_.error();                 \
-    }                                     \
+      return tilam_status_.error();                    \
+    }                                                  \
   } while (false)

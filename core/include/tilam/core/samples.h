@@ -10,7 +10,7 @@ namespace tilam {
 /// One IMU sample: attitude of the base in the world (convention of rotation.h) and body angular rates.
 struct ImuSample {
   double t_s = 0.0;
-  EulerZYX attitude;                                      ///< yaw, pitch, roll, radians
+  EulerZYX attitude;                                       ///< yaw, pitch, roll, radians
   Eigen::Vector3d rate_B_rad_s = Eigen::Vector3d::Zero();  ///< (wx, wy, wz) about the base axes
 };
 

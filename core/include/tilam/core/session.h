@@ -26,16 +26,16 @@ struct LaserSensor {
   std::string model = "SICK LMS200";
   ScanAngleConvention convention = ScanAngleConvention::PaperEquations;
   double range_min_m = 0.1;
-  double range_max_m = 30.0;           ///< LMS200 mm mode: 8.18 m; cm mode: 80 m; we default to 30 m usable
-  double range_resolution_m = 0.001;   ///< quantisation of reported ranges
-  double range_noise_m = 0.01;         ///< 1-sigma range noise (LMS200 datasheet: ±15 mm systematic)
-  double beam_min_deg = -50.0;         ///< lowest gamma of the fan that reaches the world
-  double beam_max_deg = 30.0;          ///< highest gamma (paper: 80 deg vertical opening)
-  double beam_step_deg = 0.5;          ///< angular resolution of the fan (LMS200: 0.25, 0.5 or 1 deg)
+  double range_max_m = 30.0;          ///< LMS200 mm mode: 8.18 m; cm mode: 80 m; we default to 30 m usable
+  double range_resolution_m = 0.001;  ///< quantisation of reported ranges
+  double range_noise_m = 0.01;        ///< 1-sigma range noise (LMS200 datasheet: ±15 mm systematic)
+  double beam_min_deg = -50.0;        ///< lowest gamma of the fan that reaches the world
+  double beam_max_deg = 30.0;         ///< highest gamma (paper: 80 deg vertical opening)
+  double beam_step_deg = 0.5;         ///< angular resolution of the fan (LMS200: 0.25, 0.5 or 1 deg)
   double turntable_min_deg = 0.0;
-  double turntable_max_deg = 180.0;    ///< paper: horizontal opening 180 deg
+  double turntable_max_deg = 180.0;  ///< paper: horizontal opening 180 deg
   double turntable_step_deg = 0.5;
-  double line_rate_hz = 37.5;          ///< scan lines per second (LMS200 at 0.5 deg: 37.5 Hz)
+  double line_rate_hz = 37.5;  ///< scan lines per second (LMS200 at 0.5 deg: 37.5 Hz)
 
   [[nodiscard]] Status validate() const;
 };
@@ -44,9 +44,9 @@ struct LaserSensor {
 struct ImuSensor {
   std::string model = "Crossbow NAV440";
   double rate_hz = 10.0;
-  double attitude_noise_rad = 0.0035;   ///< 1-sigma noise of roll/pitch/yaw (~0.2 deg)
-  double rate_noise_rad_s = 0.002;      ///< 1-sigma white noise of body rates
-  double rate_bias_rad_s = 0.001;       ///< 1-sigma of the constant per-axis rate bias
+  double attitude_noise_rad = 0.0035;  ///< 1-sigma noise of roll/pitch/yaw (~0.2 deg)
+  double rate_noise_rad_s = 0.002;     ///< 1-sigma white noise of body rates
+  double rate_bias_rad_s = 0.001;      ///< 1-sigma of the constant per-axis rate bias
 
   [[nodiscard]] Status validate() const;
 };
@@ -64,17 +64,17 @@ struct OdometrySensor {
 /// One scan of the session as listed in the manifest.
 struct ScanRecord {
   int index = 0;
-  double t_s = 0.0;          ///< start of the scan on the session clock
-  double duration_s = 0.0;   ///< turntable sweep time; the robot stands still meanwhile
-  std::string file;          ///< relative to the session directory, e.g. "scans/000.pcd"
+  double t_s = 0.0;         ///< start of the scan on the session clock
+  double duration_s = 0.0;  ///< turntable sweep time; the robot stands still meanwhile
+  std::string file;         ///< relative to the session directory, e.g. "scans/000.pcd"
   std::size_t num_points = 0;
 };
 
 /// Where the session came from.
 struct SessionSource {
-  std::string generator;       ///< e.g. "tilam simulate 0.1.0" or "tilam-robot 0.1.0"
-  std::string scenario;        ///< simulator scenario name, empty for real data
-  std::uint64_t seed = 0;      ///< simulator seed
+  std::string generator;   ///< e.g. "tilam simulate 0.1.0" or "tilam-robot 0.1.0"
+  std::string scenario;    ///< simulator scenario name, empty for real data
+  std::uint64_t seed = 0;  ///< simulator seed
 };
 
 /// Everything in session.json.
@@ -89,10 +89,10 @@ struct SessionManifest {
   double nominal_speed_m_s = 0.1;
   std::vector<Eigen::Vector2d> planned_path_W;  ///< waypoints in the world x-y plane, metres
   std::vector<ScanRecord> scans;
-  bool has_imu = false;            ///< imu.csv present
-  bool has_odometry = false;       ///< odom.csv present
-  bool has_ground_truth = false;   ///< ground_truth.csv present (full trajectory)
-  bool has_markers = false;        ///< markers.csv present
+  bool has_imu = false;           ///< imu.csv present
+  bool has_odometry = false;      ///< odom.csv present
+  bool has_ground_truth = false;  ///< ground_truth.csv present (full trajectory)
+  bool has_markers = false;       ///< markers.csv present
 
   [[nodiscard]] Status validate() const;
 };

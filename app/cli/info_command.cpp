@@ -1,0 +1,128 @@
+// tilam info: what a session holds. Every file is read, so a damaged file anywhere is reported.
+#include <cmath>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/console.h"
+#include "tilam/io/session_store.h"
+
+namespace tilam::cli {
+namespace {
+
+struct InfoOptions {
+  std::string dir;
+  bool json = false;
+};
+
+std::string fixed(double value, int decimals) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(decimals) << value;
+  return s.str();
+}
+
+std::string present(bool has, std::string_view file, std::size_t count, std::string_view what) {
+  if (!has) return std::string(file) + " absent";
+  return std::string(file) + " (" + std::to_string(count) + " " + std::string(what) + ")";
+}
+
+void printText(const std::string& dir, const SessionSummary& s) {
+  const SessionManifest& m = s.manifest;
+  const Eigen::Vector3d t_B_L = m.robot.T_B_L.translation();
+  std::cout << "session       " << dir << (m.name.empty() ? "" : "  \"" + m.name + "\"") << "\n"
+            << "format        tilam-session v" << m.format_version << "\n";
+  if (!m.source.generator.empty() || !m.source.scenario.empty()) {
+    std::cout << "source        " << m.source.generator;
+    if (!m.source.scenario.empty()) std::cout << ", scenario " << m.source.scenario << ", seed " << m.source.seed;
+    std::cout << "\n";
+  }
+  std::cout << "scans         " << s.num_scans << ", " << s.total_points << " points in all\n";
+  for (const SessionScanSummary& scan : s.scans) {
+    std::cout << "  " << std::setw(3) << std::setfill('0') << scan.index << std::setfill(' ') << "  t " << std::setw(7)
+              << fixed(scan.t_s, 1) << " s  sweep " << fixed(scan.duration_s, 1) << " s  " << std::setw(7)
+              << scan.num_points << " points" << (scan.has_raw ? "  raw" : "")
+              << (scan.has_labels ? "  true labels" : "") << "\n";
+  }
+  std::cout << "duration      " << fixed(s.duration_s, 1) << " s (" << fixed(s.start_s, 1) << " to "
+            << fixed(s.end_s, 1) << " s)\n";
+  std::cout << "path length   ";
+  if (s.ground_truth_path_length_m)
+    std::cout << fixed(*s.ground_truth_path_length_m, 2) << " m driven (ground truth), ";
+  std::cout << fixed(s.planned_path_length_m, 2) << " m planned\n"
+            << "logs          " << present(m.has_imu, kImuLogFileName, s.num_imu_samples, "samples") << ", "
+            << present(m.has_odometry, kOdometryLogFileName, s.num_odometry_samples, "samples") << "\n"
+            << "ground truth  " << present(m.has_ground_truth, kGroundTruthFileName, s.num_ground_truth_poses, "poses")
+            << ", " << present(m.has_markers, kMarkersFileName, s.num_markers, "markers") << "\n"
+            << "robot         footprint " << fixed(m.robot.footprint_length_m, 2) << " m x "
+            << fixed(m.robot.footprint_width_m, 2) << " m, laser at (" << fixed(t_B_L.x(), 2) << ", "
+            << fixed(t_B_L.y(), 2) << ", " << fixed(t_B_L.z(), 2) << ") m in B\n"
+            << "laser         " << m.laser.model << ", " << toString(m.laser.convention) << ", beams "
+            << m.laser.beam_min_deg << ".." << m.laser.beam_max_deg << " deg step " << m.laser.beam_step_deg
+            << ", turntable " << m.laser.turntable_min_deg << ".." << m.laser.turntable_max_deg << " deg step "
+            << m.laser.turntable_step_deg << ", range " << m.laser.range_min_m << ".." << m.laser.range_max_m << " m\n"
+            << "imu           " << m.imu.model << " at " << m.imu.rate_hz << " Hz\n";
+}
+
+void printJson(const std::string& dir, const SessionSummary& s) {
+  nlohmann::ordered_json j;
+  j["session"] = dir;
+  j["name"] = s.manifest.name;
+  j["format_version"] = s.manifest.format_version;
+  j["source"] = {{"generator", s.manifest.source.generator},
+                 {"scenario", s.manifest.source.scenario},
+                 {"seed", s.manifest.source.seed}};
+  j["num_scans"] = s.num_scans;
+  j["total_points"] = s.total_points;
+  j["scans"] = nlohmann::json::array();
+  for (const SessionScanSummary& scan : s.scans) {
+    j["scans"].push_back({{"index", scan.index},
+                          {"time_s", scan.t_s},
+                          {"duration_s", scan.duration_s},
+                          {"points", scan.num_points},
+                          {"raw", scan.has_raw},
+                          {"true_labels", scan.has_labels}});
+  }
+  j["start_s"] = s.start_s;
+  j["end_s"] = s.end_s;
+  j["duration_s"] = s.duration_s;
+  j["planned_path_length_m"] = s.planned_path_length_m;
+  j["ground_truth_path_length_m"] =
+      s.ground_truth_path_length_m ? nlohmann::json(*s.ground_truth_path_length_m) : nlohmann::json(nullptr);
+  j["imu_samples"] = s.num_imu_samples;
+  j["odometry_samples"] = s.num_odometry_samples;
+  j["ground_truth_poses"] = s.num_ground_truth_poses;
+  j["markers"] = s.num_markers;
+  std::cout << j.dump(2) << "\n";
+}
+
+int runInfo(const InfoOptions& options) {
+  Result<SessionSummary> summary = [&] {
+    ProgressBar bar("read");
+    return summarizeSession(options.dir, bar.callback());
+  }();
+  if (!summary) return fail(summary.message());
+  if (options.json)
+    printJson(options.dir, *summary);
+  else
+    printText(options.dir, *summary);
+  return kExitOk;
+}
+
+}  // namespace
+
+void addInfoCommand(CLI::App& app, int& exit_code) {
+  auto options = std::make_shared<InfoOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "info",
+      "Describe a session: scans, points, duration, path length, which logs and ground truth it has.\n"
+      "Reads every file, so a truncated or corrupt file is reported by name.");
+  cmd->add_option("SESSION", options->dir, "Session directory")->required();
+  cmd->add_flag("--json", options->json, "Print the summary as JSON");
+  cmd->callback([options, &exit_code] { exit_code = runInfo(*options); });
+}
+
+}  // namespace tilam::cli

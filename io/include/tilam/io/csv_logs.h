@@ -1,0 +1,44 @@
+#pragma once
+// The CSV logs of a session (DESIGN.md §4): imu.csv, odom.csv, ground_truth.csv, markers.csv.
+//
+// Format: one header line with exactly the column names below, then one comma-separated row per sample;
+// '\n' line ends ("\r\n" is read too), no quoting, no spaces, no comments. Every field must be a whole
+// finite decimal number (NaN and Inf are errors); the first column `t` (seconds on the session clock) must
+// increase strictly. Errors name "file:line:" and what was expected, e.g.
+// "imu.csv:12: column 'yaw': expected a number, found 'abc'" or
+// "odom.csv:7: t 1.5 is not after t 1.6 on line 6; times must increase strictly".
+// Writers print each double in the shortest form that reads back exactly (std::to_chars), so write -> read
+// is lossless and the same samples always give the same bytes; they refuse data the reader would reject.
+// Angles are radians, rates rad/s, lengths metres, speeds m/s. All functions are thread-safe.
+
+#include <filesystem>
+#include <vector>
+
+#include "tilam/core/result.h"
+#include "tilam/core/samples.h"
+#include "tilam/core/trajectory.h"
+
+namespace tilam {
+
+/// imu.csv: `t,roll,pitch,yaw,wx,wy,wz` (attitude in the convention of rotation.h; body rates).
+Result<std::vector<ImuSample>> readImuCsv(const std::filesystem::path& path);
+/// Writes imu.csv atomically.
+[[nodiscard]] Status writeImuCsv(const std::filesystem::path& path, const std::vector<ImuSample>& samples);
+
+/// odom.csv: `t,v` (forward speed of the base along x_B).
+Result<std::vector<OdometrySample>> readOdometryCsv(const std::filesystem::path& path);
+/// Writes odom.csv atomically.
+[[nodiscard]] Status writeOdometryCsv(const std::filesystem::path& path, const std::vector<OdometrySample>& samples);
+
+/// ground_truth.csv: `t,x,y,z,yaw,pitch,roll`: T_W_B = makeTransform((x, y, z), (yaw, pitch, roll)).
+Result<Trajectory> readGroundTruthCsv(const std::filesystem::path& path);
+/// Writes ground_truth.csv atomically; the angles are eulerFromRotation(T_W_B.linear()), so the rotation
+/// reads back to within rounding (about 1e-16), the translation and times exactly.
+[[nodiscard]] Status writeGroundTruthCsv(const std::filesystem::path& path, const Trajectory& trajectory);
+
+/// markers.csv: `t,x,y,z` (marker position of the base in the world frame).
+Result<std::vector<Marker>> readMarkersCsv(const std::filesystem::path& path);
+/// Writes markers.csv atomically.
+[[nodiscard]] Status writeMarkersCsv(const std::filesystem::path& path, const std::vector<Marker>& markers);
+
+}  // namespace tilam

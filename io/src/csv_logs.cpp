@@ -1,0 +1,203 @@
+#include "tilam/io/csv_logs.h"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <string_view>
+
+#include "text.h"
+#include "tilam/core/rotation.h"
+#include "tilam/io/atomic_file.h"
+
+namespace tilam {
+namespace {
+
+using io_detail::at;
+
+// One table: a fixed list of columns, the first one the strictly increasing time `t`. Values are kept
+// row-major in one vector: row r, column c is values[r * columns.size() + c].
+struct CsvTable {
+  std::vector<std::string_view> columns;
+  std::vector<double> values;
+  std::size_t rows() const { return values.size() / columns.size(); }
+  const double* row(std::size_t r) const { return values.data() + r * columns.size(); }
+};
+
+std::string headerLine(const std::vector<std::string_view>& columns) {
+  std::string line;
+  for (std::size_t c = 0; c < columns.size(); ++c) {
+    if (c > 0) line += ',';
+    line += columns[c];
+  }
+  return line;
+}
+
+// The whole file, checked: header, column counts, numbers, finiteness, time order.
+Result<CsvTable> readCsvTable(const std::filesystem::path& path, std::vector<std::string_view> columns) {
+  auto text = readWholeFile(path);
+  if (!text) return text.error();
+  const std::string source = path.string();
+  const std::string header = headerLine(columns);
+  CsvTable table{std::move(columns), {}};
+  const std::size_t width = table.columns.size();
+
+  io_detail::LineReader reader(*text);
+  std::string_view line;
+  if (!reader.next(line)) return Error(source + ":1: empty file, expected the header '" + header + "'");
+  if (line != header)
+    return Error(at(source, 1) + "expected the header '" + header + "', found " + io_detail::quoted(line, 80));
+
+  double previous_t = 0.0;
+  std::size_t previous_line = 0;
+  while (reader.next(line)) {
+    const std::size_t n = reader.lineNumber();
+    if (line.empty()) {
+      // Only the end of the file may be blank.
+      std::string_view rest;
+      bool only_blank = true;
+      while (only_blank && reader.next(rest)) only_blank = rest.empty();
+      if (only_blank) break;
+      return Error(at(source, n) + "empty line; expected " + std::to_string(width) + " values (" + header + ")");
+    }
+    const std::size_t found = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
+    if (found != width)
+      return Error(at(source, n) + "expected " + std::to_string(width) + " comma-separated values (" + header +
+                   "), found " + std::to_string(found));
+    std::size_t start = 0;
+    for (std::size_t column = 0; column < width; ++column) {
+      const std::size_t comma = column + 1 < width ? line.find(',', start) : line.size();
+      const std::string_view field = line.substr(start, comma - start);
+      start = comma + 1;
+      const auto value = io_detail::parseDouble(field);
+      if (!value || !std::isfinite(*value))
+        return Error(at(source, n) + "column '" + std::string(table.columns[column]) + "': expected a " +
+                     (value ? "finite " : "") + "number, found " + io_detail::quoted(field));
+      table.values.push_back(*value);
+    }
+    const double t = table.values[table.values.size() - width];
+    if (previous_line != 0 && !(t > previous_t)) {
+      std::string a, b;
+      io_detail::appendDouble(a, t);
+      io_detail::appendDouble(b, previous_t);
+      return Error(at(source, n) + "t " + a + " is not after t " + b + " on line " + std::to_string(previous_line) +
+                   "; times must increase strictly");
+    }
+    previous_t = t;
+    previous_line = n;
+  }
+  return table;
+}
+
+// The file for a table, after the checks the reader makes (so the writer never writes what it cannot read).
+Status writeCsvTable(const std::filesystem::path& path, const CsvTable& table) {
+  const std::size_t width = table.columns.size();
+  std::string out = headerLine(table.columns);
+  out += '\n';
+  for (std::size_t r = 0; r < table.rows(); ++r) {
+    const double* row = table.row(r);
+    for (std::size_t c = 0; c < width; ++c) {
+      if (!std::isfinite(row[c]))
+        return Error(path.string() + ": sample " + std::to_string(r) + ": " + std::string(table.columns[c]) +
+                     " is not finite");
+      if (c > 0) out += ',';
+      io_detail::appendDouble(out, row[c]);
+    }
+    if (r > 0 && !(row[0] > table.row(r - 1)[0])) {
+      std::string a, b;
+      io_detail::appendDouble(a, row[0]);
+      io_detail::appendDouble(b, table.row(r - 1)[0]);
+      return Error(path.string() + ": sample " + std::to_string(r) + ": t " + a + " is not after t " + b +
+                   " of the sample before; times must increase strictly");
+    }
+    out += '\n';
+  }
+  return writeFileAtomically(path, out);
+}
+
+const std::vector<std::string_view> kImuColumns = {"t", "roll", "pitch", "yaw", "wx", "wy", "wz"};
+const std::vector<std::string_view> kOdometryColumns = {"t", "v"};
+const std::vector<std::string_view> kGroundTruthColumns = {"t", "x", "y", "z", "yaw", "pitch", "roll"};
+const std::vector<std::string_view> kMarkerColumns = {"t", "x", "y", "z"};
+
+}  // namespace
+
+Result<std::vector<ImuSample>> readImuCsv(const std::filesystem::path& path) {
+  auto table = readCsvTable(path, kImuColumns);
+  if (!table) return table.error();
+  std::vector<ImuSample> samples(table->rows());
+  for (std::size_t r = 0; r < samples.size(); ++r) {
+    const double* v = table->row(r);
+    samples[r].t_s = v[0];
+    samples[r].attitude = EulerZYX{v[3], v[2], v[1]};
+    samples[r].rate_B_rad_s = Eigen::Vector3d(v[4], v[5], v[6]);
+  }
+  return samples;
+}
+
+Status writeImuCsv(const std::filesystem::path& path, const std::vector<ImuSample>& samples) {
+  CsvTable table{kImuColumns, {}};
+  table.values.reserve(samples.size() * table.columns.size());
+  for (const ImuSample& s : samples)
+    table.values.insert(table.values.end(), {s.t_s, s.attitude.roll_rad, s.attitude.pitch_rad, s.attitude.yaw_rad,
+                                             s.rate_B_rad_s.x(), s.rate_B_rad_s.y(), s.rate_B_rad_s.z()});
+  return writeCsvTable(path, table);
+}
+
+Result<std::vector<OdometrySample>> readOdometryCsv(const std::filesystem::path& path) {
+  auto table = readCsvTable(path, kOdometryColumns);
+  if (!table) return table.error();
+  std::vector<OdometrySample> samples(table->rows());
+  for (std::size_t r = 0; r < samples.size(); ++r) samples[r] = OdometrySample{table->row(r)[0], table->row(r)[1]};
+  return samples;
+}
+
+Status writeOdometryCsv(const std::filesystem::path& path, const std::vector<OdometrySample>& samples) {
+  CsvTable table{kOdometryColumns, {}};
+  table.values.reserve(samples.size() * table.columns.size());
+  for (const OdometrySample& s : samples) table.values.insert(table.values.end(), {s.t_s, s.speed_m_s});
+  return writeCsvTable(path, table);
+}
+
+Result<Trajectory> readGroundTruthCsv(const std::filesystem::path& path) {
+  auto table = readCsvTable(path, kGroundTruthColumns);
+  if (!table) return table.error();
+  Trajectory trajectory(table->rows());
+  for (std::size_t r = 0; r < trajectory.size(); ++r) {
+    const double* v = table->row(r);
+    trajectory[r].t_s = v[0];
+    trajectory[r].T_W_B = makeTransform(Eigen::Vector3d(v[1], v[2], v[3]), EulerZYX{v[4], v[5], v[6]});
+  }
+  return trajectory;
+}
+
+Status writeGroundTruthCsv(const std::filesystem::path& path, const Trajectory& trajectory) {
+  CsvTable table{kGroundTruthColumns, {}};
+  table.values.reserve(trajectory.size() * table.columns.size());
+  for (const StampedPose& pose : trajectory) {
+    const Eigen::Vector3d p = pose.T_W_B.translation();
+    const EulerZYX e = eulerFromRotation(pose.T_W_B.linear());
+    table.values.insert(table.values.end(), {pose.t_s, p.x(), p.y(), p.z(), e.yaw_rad, e.pitch_rad, e.roll_rad});
+  }
+  return writeCsvTable(path, table);
+}
+
+Result<std::vector<Marker>> readMarkersCsv(const std::filesystem::path& path) {
+  auto table = readCsvTable(path, kMarkerColumns);
+  if (!table) return table.error();
+  std::vector<Marker> markers(table->rows());
+  for (std::size_t r = 0; r < markers.size(); ++r) {
+    const double* v = table->row(r);
+    markers[r] = Marker{v[0], Eigen::Vector3d(v[1], v[2], v[3])};
+  }
+  return markers;
+}
+
+Status writeMarkersCsv(const std::filesystem::path& path, const std::vector<Marker>& markers) {
+  CsvTable table{kMarkerColumns, {}};
+  table.values.reserve(markers.size() * table.columns.size());
+  for (const Marker& m : markers)
+    table.values.insert(table.values.end(), {m.t_s, m.position_W.x(), m.position_W.y(), m.position_W.z()});
+  return writeCsvTable(path, table);
+}
+
+}  // namespace tilam
