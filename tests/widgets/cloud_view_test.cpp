@@ -17,13 +17,16 @@ namespace fs = std::filesystem;
 
 class CloudViewTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
+  // Every case fails (never skips) without a display: a rendering test that does not render is no test.
+  void SetUp() override {
     ASSERT_NE(std::getenv("DISPLAY"), nullptr) << "rendering tests need an X display: run under xvfb-run";
-    QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-    static int argc = 1;
-    static char name[] = "widgets_tests";
-    static char* argv[] = {name, nullptr};
-    app_ = std::make_unique<QApplication>(argc, argv);
+    if (!app_) {
+      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
+      static int argc = 1;
+      static char name[] = "widgets_tests";
+      static char* argv[] = {name, nullptr};
+      app_ = std::make_unique<QApplication>(argc, argv);
+    }
   }
   static void TearDownTestSuite() { app_.reset(); }
 
