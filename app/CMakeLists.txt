@@ -8,12 +8,13 @@ target_include_directories(tilam_app_common INTERFACE ${CMAKE_CURRENT_BINARY_DIR
 # tilam: the command line (batch parity with the GUI).
 add_executable(tilam
   cli/main.cpp
+  cli/bench_command.cpp
   cli/console.cpp
   cli/info_command.cpp
   cli/simulate_command.cpp
 )
 tilam_target_defaults(tilam)
-target_link_libraries(tilam PRIVATE tilam::drivers tilam_app_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(tilam PRIVATE tilam::drivers tilam_app_common CLI11::CLI11 nlohmann_json::nlohmann_json TBB::tbb)
 
 # tilam-inspector: the desktop application.
 add_executable(tilam-inspector inspector/main.cpp)

@@ -8,5 +8,6 @@ namespace tilam::cli {
 
 void addSimulateCommand(CLI::App& app, int& exit_code);
 void addInfoCommand(CLI::App& app, int& exit_code);
+void addBenchCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tilam::cli

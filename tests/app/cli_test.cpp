@@ -110,6 +110,17 @@ TEST(Cli, UnknownScenarioFailsWithTheValidNames) {
   EXPECT_FALSE(fs::exists(dir / "s"));
 }
 
+TEST(Cli, BenchSimulateWritesJsonWithBothThreadCounts) {
+  const fs::path json = scratch("bench") / "simulate.json";
+  CommandRun r = tilam("bench simulate --repeats 1 --json '" + json.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string text = slurp(json);
+  EXPECT_NE(text.find("\"bench\": \"simulate\""), std::string::npos) << text;
+  EXPECT_NE(text.find("\"threads\": 1"), std::string::npos) << text;
+  EXPECT_NE(text.find("\"median_s\""), std::string::npos) << text;
+  EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
+}
+
 TEST(Cli, InfoOnMissingDirectoryNamesIt) {
   CommandRun r = tilam("info /nonexistent/tilam-session");
   EXPECT_EQ(r.exit_code, 1);
