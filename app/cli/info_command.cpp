@@ -57,9 +57,9 @@ void printText(const std::string& dir, const SessionSummary& s) {
             << present(m.has_odometry, kOdometryLogFileName, s.num_odometry_samples, "samples") << "\n"
             << "ground truth  " << present(m.has_ground_truth, kGroundTruthFileName, s.num_ground_truth_poses, "poses")
             << ", " << present(m.has_markers, kMarkersFileName, s.num_markers, "markers") << "\n"
-            << "robot         footprint " << fixed(m.robot.footprint_length_m, 2) << " m x "
-            << fixed(m.robot.footprint_width_m, 2) << " m, laser at (" << fixed(t_B_L.x(), 2) << ", "
-            << fixed(t_B_L.y(), 2) << ", " << fixed(t_B_L.z(), 2) << ") m in B\n"
+            << "robot         footprint " << fixed(m.robot.footprint_length_m, 3) << " m x "
+            << fixed(m.robot.footprint_width_m, 3) << " m, laser at (" << fixed(t_B_L.x(), 3) << ", "
+            << fixed(t_B_L.y(), 3) << ", " << fixed(t_B_L.z(), 3) << ") m in B\n"
             << "laser         " << m.laser.model << ", " << toString(m.laser.convention) << ", beams "
             << m.laser.beam_min_deg << ".." << m.laser.beam_max_deg << " deg step " << m.laser.beam_step_deg
             << ", turntable " << m.laser.turntable_min_deg << ".." << m.laser.turntable_max_deg << " deg step "
