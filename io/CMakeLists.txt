@@ -4,12 +4,16 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 
 tilam_library(io SOURCES
   src/atomic_file.cpp
+  src/cloud_readers.cpp
+  src/cloud_text.cpp
   src/csv_logs.cpp
   src/json_document.cpp
   src/pcd.cpp
+  src/ply.cpp
   src/session_manifest.cpp
   src/session_store.cpp
   src/text.cpp
+  src/transform_file.cpp
   src/tum.cpp
 )
 target_link_libraries(tilam_io

@@ -13,6 +13,8 @@ packages=(
   qtbase5-dev libqt5serialport5-dev libqt5websockets5-dev libqt5charts5-dev
   libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev
+  # peers measured by `tilam bench registration` (Open3D through its Python package)
+  python3 python3-open3d
   # offscreen rendering for tests and screenshots
   xvfb xauth libgl1-mesa-dri mesa-utils
 )

@@ -10,7 +10,9 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <stdexcept>
 
+#include "pcd_codec.h"
 #include "text.h"
 #include "tilam/io/atomic_file.h"
 
@@ -304,21 +306,11 @@ Result<PcdHeader> parsePcdHeader(std::string_view bytes, std::string_view source
 // ---------------------------------------------------------------------------------------------------------
 // Decoding
 
+namespace io_detail {
+
 namespace {
 
-// The fields of a scan PCD that the reader uses, by role.
-enum Role { kX, kY, kZ, kIntensity, kRange, kBeam, kTurntable, kLine, kLabel, kNumRoles };
-constexpr const char* kRoleNames[kNumRoles] = {"x",    "y",         "z",    "intensity",  "range",
-                                               "beam", "turntable", "line", "true_ground"};
-
-// Values of the used fields of every point, decoded to double, plus where each point came from.
-struct DecodedColumns {
-  std::vector<double> values[kNumRoles];
-  std::vector<std::size_t> ascii_lines;  // ascii: line number of each point
-};
-
-Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHeader& h,
-                   const std::optional<std::size_t> (&role_field)[kNumRoles], DecodedColumns& out) {
+Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHeader& h, PcdColumns& out) {
   // The value index (within a line) of each field, and which field each value belongs to.
   std::vector<std::size_t> field_of_value;
   std::vector<std::size_t> first_value(h.fields.size());
@@ -326,6 +318,7 @@ Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHea
     first_value[f] = field_of_value.size();
     field_of_value.insert(field_of_value.end(), h.fields[f].count, f);
   }
+  for (auto& column : out.values) column.reserve(static_cast<std::size_t>(h.points));
   io_detail::LineReader reader(bytes, h.data_offset);
   reader.setLineNumber(h.data_line);
   std::string_view line;
@@ -347,8 +340,7 @@ Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHea
                      typeName(f) + ", found " + quoted(tokens[v]));
       row[v] = *value;
     }
-    for (int r = 0; r < kNumRoles; ++r)
-      if (role_field[r]) out.values[r].push_back(row[first_value[*role_field[r]]]);
+    for (std::size_t k = 0; k < out.fields.size(); ++k) out.values[k].push_back(row[first_value[out.fields[k]]]);
     out.ascii_lines.push_back(reader.lineNumber());
     ++point;
   }
@@ -359,8 +351,7 @@ Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHea
   return Status::ok();
 }
 
-void decodeBinary(const char* data, const PcdHeader& h, bool compressed,
-                  const std::optional<std::size_t> (&role_field)[kNumRoles], DecodedColumns& out) {
+void decodeBinary(const char* data, const PcdHeader& h, bool compressed, PcdColumns& out) {
   // binary: points one after the other, fields at their offsets within the point (padding included).
   // binary_compressed (after LZF): field by field, each the values of all points; padding "_" left out.
   std::vector<std::uint64_t> offset(h.fields.size());
@@ -372,18 +363,75 @@ void decodeBinary(const char* data, const PcdHeader& h, bool compressed,
     running += compressed ? bytes * h.points : bytes;
   }
   const std::uint64_t point_size = h.pointSize();
-  for (int r = 0; r < kNumRoles; ++r) {
-    if (!role_field[r]) continue;
-    const PcdField& f = h.fields[*role_field[r]];
-    std::vector<double>& column = out.values[r];
+  for (std::size_t k = 0; k < out.fields.size(); ++k) {
+    const std::size_t field = out.fields[k];
+    const PcdField& f = h.fields[field];
+    std::vector<double>& column = out.values[k];
     column.resize(h.points);
     for (std::uint64_t i = 0; i < h.points; ++i) {
-      const std::uint64_t at_byte =
-          compressed ? offset[*role_field[r]] + i * f.size : i * point_size + offset[*role_field[r]];
+      const std::uint64_t at_byte = compressed ? offset[field] + i * f.size : i * point_size + offset[field];
       column[i] = decodeElement(data + at_byte, f);
     }
   }
 }
+
+}  // namespace
+
+Result<PcdColumns> decodePcdColumns(std::string_view bytes, std::string_view source, const PcdHeader& h,
+                                    std::vector<std::size_t> fields) {
+  for (const std::size_t f : fields)
+    if (f >= h.fields.size() || h.fields[f].count != 1)
+      throw std::invalid_argument("decodePcdColumns: field index out of range or COUNT != 1");
+  PcdColumns columns;
+  columns.fields = std::move(fields);
+  columns.values.resize(columns.fields.size());
+  if (h.encoding == PcdEncoding::Ascii) {
+    TILAM_RETURN_IF_ERROR(decodeAscii(bytes, source, h, columns));
+  } else if (h.encoding == PcdEncoding::Binary) {
+    decodeBinary(bytes.data() + h.data_offset, h, false, columns);
+  } else {
+    const std::uint32_t compressed_size = readU32(bytes.data() + h.data_offset);
+    const std::uint32_t uncompressed_size = readU32(bytes.data() + h.data_offset + 4);
+    std::vector<char> decompressed(uncompressed_size);
+    // lzfDecompress reads one byte even for empty input: only call it when there is something to expand.
+    const unsigned got = compressed_size == 0 ? 0u
+                                              : pcl::lzfDecompress(bytes.data() + h.data_offset + 8, compressed_size,
+                                                                   decompressed.data(), uncompressed_size);
+    if (got != uncompressed_size)
+      return Error(std::string(source) + ": byte " + std::to_string(h.data_offset + 8) +
+                   ": corrupt binary_compressed data: " + std::to_string(compressed_size) +
+                   " LZF bytes do not expand to " + std::to_string(uncompressed_size) + " bytes");
+    decodeBinary(decompressed.data(), h, true, columns);
+  }
+  return columns;
+}
+
+std::string pcdPlace(std::string_view source, const PcdHeader& h, const PcdColumns& columns, std::uint64_t i,
+                     std::size_t field) {
+  const std::string point = "point " + std::to_string(i) + ": ";
+  switch (h.encoding) {
+    case PcdEncoding::Ascii:
+      return at(source, columns.ascii_lines[static_cast<std::size_t>(i)]) + point;
+    case PcdEncoding::Binary: {
+      std::uint64_t offset = 0;
+      for (std::size_t f = 0; f < field; ++f) offset += std::uint64_t{h.fields[f].size} * h.fields[f].count;
+      return std::string(source) + ": byte " + std::to_string(h.data_offset + i * h.pointSize() + offset) + ": " +
+             point;
+    }
+    case PcdEncoding::BinaryCompressed:
+      break;
+  }
+  return std::string(source) + ": binary_compressed " + point;
+}
+
+}  // namespace io_detail
+
+namespace {
+
+// The fields of a scan PCD that the reader uses, by role.
+enum Role { kX, kY, kZ, kIntensity, kRange, kBeam, kTurntable, kLine, kLabel, kNumRoles };
+constexpr const char* kRoleNames[kNumRoles] = {"x",    "y",         "z",    "intensity",  "range",
+                                               "beam", "turntable", "line", "true_ground"};
 
 }  // namespace
 
@@ -416,43 +464,19 @@ Result<Scan> parseScanPcd(std::string_view bytes, std::string_view source, ScanA
                  (role_field[kTurntable] ? " turntable" : "") + (role_field[kLine] ? " line" : ""));
   const bool has_raw = raw_fields == 3;
 
-  DecodedColumns columns;
-  std::vector<char> decompressed;
-  if (h.encoding == PcdEncoding::Ascii) {
-    TILAM_RETURN_IF_ERROR(decodeAscii(bytes, source, h, role_field, columns));
-  } else if (h.encoding == PcdEncoding::Binary) {
-    decodeBinary(bytes.data() + h.data_offset, h, false, role_field, columns);
-  } else {
-    const std::uint32_t compressed_size = readU32(bytes.data() + h.data_offset);
-    const std::uint32_t uncompressed_size = readU32(bytes.data() + h.data_offset + 4);
-    decompressed.resize(uncompressed_size);
-    // lzfDecompress reads one byte even for empty input: only call it when there is something to expand.
-    const unsigned got = compressed_size == 0 ? 0u
-                                              : pcl::lzfDecompress(bytes.data() + h.data_offset + 8, compressed_size,
-                                                                   decompressed.data(), uncompressed_size);
-    if (got != uncompressed_size)
-      return Error(src + ": byte " + std::to_string(h.data_offset + 8) +
-                   ": corrupt binary_compressed data: " + std::to_string(compressed_size) +
-                   " LZF bytes do not expand to " + std::to_string(uncompressed_size) + " bytes");
-    decodeBinary(decompressed.data(), h, true, role_field, columns);
+  // The column of each present role in the decoded columns.
+  std::vector<std::size_t> wanted;
+  std::size_t column_of[kNumRoles] = {};
+  for (int r = 0; r < kNumRoles; ++r) {
+    if (!role_field[r]) continue;
+    column_of[r] = wanted.size();
+    wanted.push_back(*role_field[r]);
   }
-
-  // Where point i's value of role r is, for messages.
-  const auto where = [&](std::uint64_t i, int r) {
-    const std::string point = "point " + std::to_string(i) + ": ";
-    switch (h.encoding) {
-      case PcdEncoding::Ascii:
-        return at(source, columns.ascii_lines[i]) + point;
-      case PcdEncoding::Binary: {
-        std::uint64_t offset = 0;
-        for (std::size_t f = 0; f < *role_field[r]; ++f) offset += std::uint64_t{h.fields[f].size} * h.fields[f].count;
-        return src + ": byte " + std::to_string(h.data_offset + i * h.pointSize() + offset) + ": " + point;
-      }
-      case PcdEncoding::BinaryCompressed:
-        break;
-    }
-    return src + ": binary_compressed " + point;
-  };
+  auto decoded = io_detail::decodePcdColumns(bytes, source, h, std::move(wanted));
+  if (!decoded) return decoded.error();
+  const io_detail::PcdColumns& columns = *decoded;
+  const auto value = [&](std::size_t i, int r) { return columns.values[column_of[r]][i]; };
+  const auto where = [&](std::size_t i, int r) { return io_detail::pcdPlace(source, h, columns, i, *role_field[r]); };
 
   const std::size_t n = static_cast<std::size_t>(h.points);
   Scan scan;
@@ -465,7 +489,7 @@ Result<Scan> parseScanPcd(std::string_view bytes, std::string_view source, ScanA
   if (has_raw) scan.raw.measurements.resize(n);
 
   const auto finiteValue = [&](std::size_t i, int r, double& out) -> Status {
-    out = columns.values[r][i];
+    out = value(i, r);
     if (!std::isfinite(out))
       return Error(where(i, r) + kRoleNames[r] + " is " + std::to_string(out) +
                    "; session scans must not contain non-finite values");
@@ -492,14 +516,14 @@ Result<Scan> parseScanPcd(std::string_view bytes, std::string_view source, ScanA
     }
     std::int32_t line = 0;
     if (role_field[kLine]) {
-      const double v = columns.values[kLine][i];
+      const double v = value(i, kLine);
       if (v < std::numeric_limits<std::int32_t>::min() || v > std::numeric_limits<std::int32_t>::max())
         return Error(where(i, kLine) + "line " + std::to_string(v) + " does not fit a 32-bit integer");
       line = static_cast<std::int32_t>(v);
       cloud.line[i] = line;
     }
     if (role_field[kLabel]) {
-      const double v = columns.values[kLabel][i];
+      const double v = value(i, kLabel);
       if (v == 1.0) {
         cloud.label[i] = PointLabel::Ground;
       } else if (v == 0.0) {
@@ -530,23 +554,18 @@ std::size_t scanPointCount(const Scan& scan) {
   return scan.cloud_L.empty() ? scan.raw.measurements.size() : scan.cloud_L.size();
 }
 
-Result<std::string> encodeScanPcd(const Scan& scan) {
-  PointCloud from_raw;
-  const PointCloud* cloud = &scan.cloud_L;
-  const std::vector<RawMeasurement>& raw = scan.raw.measurements;
-  if (cloud->empty() && !raw.empty()) {
-    from_raw = laserPointsFromRaw(scan.raw);
-    cloud = &from_raw;
-  }
-  if (auto s = cloud->validate(); !s) return s.error().withContext("scan");
-  const std::size_t n = cloud->size();
+Result<std::string> io_detail::encodePcd(const PointCloud& cloud, const std::vector<RawMeasurement>& raw,
+                                         PcdCoordinates coordinates) {
+  if (auto s = cloud.validate(); !s) return s.error().withContext("scan");
+  const std::size_t n = cloud.size();
   const bool with_raw = !raw.empty();
   if (with_raw && raw.size() != n)
     return Error("scan: " + std::to_string(raw.size()) + " raw measurements for " + std::to_string(n) +
                  " points; the PCD stores one raw measurement per point");
-  const bool with_intensity = cloud->hasIntensity() || with_raw;
-  const bool with_line = cloud->hasLine() || with_raw;
-  const bool with_label = cloud->hasLabel();
+  const bool with_intensity = cloud.hasIntensity() || with_raw;
+  const bool with_line = cloud.hasLine() || with_raw;
+  const bool with_label = cloud.hasLabel();
+  const std::size_t xyz_size = coordinates == PcdCoordinates::Double ? 8 : 4;
 
   std::string fields, sizes, types, counts;
   std::size_t point_size = 0;
@@ -558,7 +577,7 @@ Result<std::string> encodeScanPcd(const Scan& scan) {
     counts += separator + std::string("1");
     point_size += size;
   };
-  for (const char* name : {"x", "y", "z"}) add(name, 4, 'F');
+  for (const char* name : {"x", "y", "z"}) add(name, xyz_size, 'F');
   if (with_intensity) add("intensity", 4, 'F');
   if (with_raw) {
     for (const char* name : {"range", "beam", "turntable"}) add(name, 4, 'F');
@@ -582,18 +601,24 @@ Result<std::string> encodeScanPcd(const Scan& scan) {
     p += 4;
     return Status::ok();
   };
+  const auto putCoordinate = [&](std::size_t i, const char* name, double value) -> Status {
+    if (coordinates == PcdCoordinates::Float) return putFloat(i, name, value);
+    std::memcpy(p, &value, 8);  // finite: checked by validate()
+    p += 8;
+    return Status::ok();
+  };
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d& q = cloud->points[i];
-    TILAM_RETURN_IF_ERROR(putFloat(i, "x", q.x()));
-    TILAM_RETURN_IF_ERROR(putFloat(i, "y", q.y()));
-    TILAM_RETURN_IF_ERROR(putFloat(i, "z", q.z()));
+    const Eigen::Vector3d& q = cloud.points[i];
+    TILAM_RETURN_IF_ERROR(putCoordinate(i, "x", q.x()));
+    TILAM_RETURN_IF_ERROR(putCoordinate(i, "y", q.y()));
+    TILAM_RETURN_IF_ERROR(putCoordinate(i, "z", q.z()));
     if (with_intensity) {
-      const bool both = cloud->hasIntensity() && with_raw;
-      if (both && !(cloud->intensity[i] == raw[i].intensity))
-        return Error("scan: point " + std::to_string(i) + ": cloud intensity " + std::to_string(cloud->intensity[i]) +
+      const bool both = cloud.hasIntensity() && with_raw;
+      if (both && !(cloud.intensity[i] == raw[i].intensity))
+        return Error("scan: point " + std::to_string(i) + ": cloud intensity " + std::to_string(cloud.intensity[i]) +
                      " differs from raw intensity " + std::to_string(raw[i].intensity) +
                      "; the PCD stores one intensity");
-      TILAM_RETURN_IF_ERROR(putFloat(i, "intensity", cloud->hasIntensity() ? cloud->intensity[i] : raw[i].intensity));
+      TILAM_RETURN_IF_ERROR(putFloat(i, "intensity", cloud.hasIntensity() ? cloud.intensity[i] : raw[i].intensity));
     }
     if (with_raw) {
       TILAM_RETURN_IF_ERROR(putFloat(i, "range", raw[i].range_m));
@@ -601,16 +626,16 @@ Result<std::string> encodeScanPcd(const Scan& scan) {
       TILAM_RETURN_IF_ERROR(putFloat(i, "turntable", raw[i].turntable_rad));
     }
     if (with_line) {
-      if (cloud->hasLine() && with_raw && cloud->line[i] != raw[i].line)
-        return Error("scan: point " + std::to_string(i) + ": cloud line " + std::to_string(cloud->line[i]) +
+      if (cloud.hasLine() && with_raw && cloud.line[i] != raw[i].line)
+        return Error("scan: point " + std::to_string(i) + ": cloud line " + std::to_string(cloud.line[i]) +
                      " differs from raw line " + std::to_string(raw[i].line) + "; the PCD stores one line");
-      const std::int32_t line = cloud->hasLine() ? cloud->line[i] : raw[i].line;
+      const std::int32_t line = cloud.hasLine() ? cloud.line[i] : raw[i].line;
       std::memcpy(p, &line, 4);
       p += 4;
     }
     if (with_label) {
       std::uint8_t byte = 0;
-      switch (cloud->label[i]) {
+      switch (cloud.label[i]) {
         case PointLabel::Ground:
           byte = 1;
           break;
@@ -622,12 +647,18 @@ Result<std::string> encodeScanPcd(const Scan& scan) {
           break;
         default:
           return Error("scan: point " + std::to_string(i) + ": label " +
-                       std::to_string(static_cast<int>(cloud->label[i])) + " is not a PointLabel");
+                       std::to_string(static_cast<int>(cloud.label[i])) + " is not a PointLabel");
       }
       *p++ = static_cast<char>(byte);
     }
   }
   return out;
+}
+
+Result<std::string> encodeScanPcd(const Scan& scan) {
+  if (scan.cloud_L.empty() && !scan.raw.measurements.empty())
+    return io_detail::encodePcd(laserPointsFromRaw(scan.raw), scan.raw.measurements, io_detail::PcdCoordinates::Float);
+  return io_detail::encodePcd(scan.cloud_L, scan.raw.measurements, io_detail::PcdCoordinates::Float);
 }
 
 Status writeScanPcd(const std::filesystem::path& path, const Scan& scan) {

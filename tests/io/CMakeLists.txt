@@ -1,15 +1,19 @@
 tilam_add_test(io_tests
   SOURCES
     atomic_file_test.cpp
+    cloud_readers_pcl_test.cpp
+    cloud_readers_test.cpp
     csv_logs_test.cpp
     pcd_pcl_test.cpp
     pcd_test.cpp
     session_store_test.cpp
+    transform_file_test.cpp
     tum_test.cpp
   LIBS tilam::io
   LABELS io)
 
-# pcd_pcl_test.cpp uses PCL as the oracle of our PCD codec (PCL stays out of io's public headers).
+# pcd_pcl_test.cpp and cloud_readers_pcl_test.cpp use PCL as the oracle of our PCD and PLY codecs (PCL stays
+# out of io's public headers).
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 target_include_directories(io_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(io_tests PRIVATE ${PCL_DEFINITIONS})

@@ -16,7 +16,8 @@
 // padding fields "_" (left out of binary_compressed blocks, as PCL writes them), and any numeric type for
 // the known fields. The header and all sizes are checked before any data is touched; session scans must not
 // contain non-finite values (NaN "no return" points of organized third-party clouds are rejected, naming the
-// point). The reader never calls PCL's file reader, so PCL never prints; only PCL's LZF decompressor is
+// point; third-party clouds, with NaN points and `ground` labels, are read by cloud_readers.h through the
+// same codec). The reader never calls PCL's file reader, so PCL never prints; only PCL's LZF decompressor is
 // used, for binary_compressed.
 // All functions are thread-safe.
 
