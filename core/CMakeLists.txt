@@ -2,6 +2,11 @@
 # (tests/core/layering checks this).
 tilam_library(core SOURCES
   src/point_cloud.cpp
+  src/registration/kdtree.cpp
+  src/registration/local_geometry.cpp
+  src/registration/registration.cpp
+  src/registration/registration_settings.cpp
+  src/registration/voxel_grid.cpp
   src/robot.cpp
   src/rotation.cpp
   src/scan.cpp

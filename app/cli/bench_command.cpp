@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/bench/registration_bench.h"
 #include "cli/commands.h"
 #include "cli/console.h"
 #include "tilam/drivers/sim/laser.h"
@@ -114,6 +115,8 @@ void addBenchCommand(CLI::App& app, int& exit_code) {
       ->capture_default_str();
   cmd->add_option("--json", options->json_out, "Write the results as JSON to this file");
   cmd->callback([options, &exit_code] { exit_code = runBenchSimulate(*options); });
+
+  bench::addRegistrationBench(*bench, exit_code);
 }
 
 }  // namespace tilam::cli

@@ -9,5 +9,6 @@ namespace tilam::cli {
 void addSimulateCommand(CLI::App& app, int& exit_code);
 void addInfoCommand(CLI::App& app, int& exit_code);
 void addBenchCommand(CLI::App& app, int& exit_code);
+void addMergeCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tilam::cli

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   int exit_code = kExitOk;
   addSimulateCommand(app, exit_code);
   addInfoCommand(app, exit_code);
+  addMergeCommand(app, exit_code);
   addBenchCommand(app, exit_code);
 
   try {

@@ -1,14 +1,19 @@
 // The tilam command line, run as a subprocess: exit codes, messages, determinism, bad sessions.
 #include <sys/wait.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 namespace {
 
@@ -119,6 +124,98 @@ TEST(Cli, BenchSimulateWritesJsonWithBothThreadCounts) {
   EXPECT_NE(text.find("\"threads\": 1"), std::string::npos) << text;
   EXPECT_NE(text.find("\"median_s\""), std::string::npos) << text;
   EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
+}
+
+const fs::path kData = TILAM_SHARED_DATA_DIR;
+
+// Rotation angle (deg) and translation (m) between two 4x4 row-major matrices given as 16 numbers each.
+std::pair<double, double> poseDifference(const std::vector<double>& a, const std::vector<double>& b) {
+  double trace = 0.0, dt2 = 0.0;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) trace += a[4 * k + i] * b[4 * k + i];  // trace(A^T B)
+    dt2 += (a[4 * i + 3] - b[4 * i + 3]) * (a[4 * i + 3] - b[4 * i + 3]);
+  }
+  const double c = std::max(-1.0, std::min(1.0, (trace - 1.0) / 2.0));
+  return {std::acos(c) * 180.0 / M_PI, std::sqrt(dt2)};
+}
+
+std::vector<double> numbers(const std::string& text) {
+  std::vector<double> v;
+  std::istringstream in(text);
+  for (double x; in >> x;) v.push_back(x);
+  return v;
+}
+
+TEST(CliMerge, CarPairMatchesTheListedTransformWithinThreeCentimetres) {
+  const fs::path out = scratch("car") / "T.txt";
+  const fs::path aligned = scratch("car") / "aligned.ply";
+  CommandRun r = tilam("merge '" + (kData / "libpointmatcher-car-pair" / "car_cloud401.csv").string() + "' '" +
+                       (kData / "libpointmatcher-car-pair" / "car_cloud400.csv").string() + "' --out '" + out.string() +
+                       "' --aligned '" + aligned.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  // gT of car_cloud401 in carCloudList.csv (maps 401 into 400).
+  const std::vector<double> gT = {0.981715, 0.169605, -0.0864239, 0.0614127,  -0.152902, 0.973034, 0.172703, 0.191433,
+                                  0.113385, -0.15633, 0.981175,   -0.0338571, 0,         0,        0,        1};
+  const std::vector<double> T = numbers(slurp(out));
+  ASSERT_EQ(T.size(), 16u) << slurp(out);
+  const auto [deg, m] = poseDifference(T, gT);
+  EXPECT_LT(m, 0.03) << slurp(out);
+  EXPECT_LT(deg, 0.3) << slurp(out);
+  EXPECT_TRUE(fs::exists(aligned));
+  EXPECT_NE(r.out.find("accepted"), std::string::npos) << r.out;
+}
+
+TEST(CliMerge, Koide3PairMatchesTheReferenceWithinThreeCentimetres) {
+  const fs::path dir = kData / "koide3-gicp-pair";
+  CommandRun r =
+      tilam("merge '" + (dir / "251371071.pcd").string() + "' '" + (dir / "251370668.pcd").string() + "' --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json result = nlohmann::json::parse(r.out);
+  std::vector<double> T;
+  for (const auto& row : result.at("T_target_source")) {
+    for (const auto& v : row) T.push_back(v.get<double>());
+  }
+  ASSERT_EQ(T.size(), 16u) << r.out;
+  const std::vector<double> reference = numbers(slurp(dir / "small_gicp_T_target_source.txt"));
+  const auto [deg, m] = poseDifference(T, reference);
+  EXPECT_LT(m, 0.03);
+  EXPECT_LT(deg, 0.3);
+  EXPECT_TRUE(result.at("converged").get<bool>());
+  EXPECT_TRUE(result.at("accepted").get<bool>());
+  EXPECT_GT(result.at("inlier_ratio").get<double>(), 0.9);
+}
+
+TEST(CliMerge, ThreadCountDoesNotChangeTheTransform) {
+  const fs::path dir = kData / "koide3-gicp-pair";
+  const std::string pair = "'" + (dir / "251371071.pcd").string() + "' '" + (dir / "251370668.pcd").string() + "'";
+  const fs::path one = scratch("threads") / "one.txt", all = scratch("threads") / "all.txt";
+  ASSERT_EQ(tilam("merge " + pair + " --threads 1 --out '" + one.string() + "'").exit_code, 0);
+  ASSERT_EQ(tilam("merge " + pair + " --threads 0 --out '" + all.string() + "'").exit_code, 0);
+  EXPECT_EQ(slurp(one), slurp(all));
+}
+
+TEST(CliMerge, NoOverlapIsRejectedWithExitOneAndNothingWritten) {
+  const fs::path dir = kData / "libpointmatcher-car-pair";
+  const fs::path out = scratch("far") / "T.txt";
+  CommandRun r = tilam("merge '" + (dir / "car_cloud401.csv").string() + "' '" + (dir / "car_cloud400.csv").string() +
+                       "' --init-pose 500 0 0 0 0 0 --out '" + out.string() + "'");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_NE(r.err.find("reject"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliMerge, BadInputsNameTheFileOrOption) {
+  const fs::path car = kData / "libpointmatcher-car-pair" / "car_cloud400.csv";
+  CommandRun missing = tilam("merge /nonexistent/a.pcd '" + car.string() + "'");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent/a.pcd"), std::string::npos) << missing.err;
+  CommandRun method = tilam("merge '" + car.string() + "' '" + car.string() + "' --method ndt");
+  EXPECT_EQ(method.exit_code, 1);
+  EXPECT_NE(method.err.find("--method"), std::string::npos) << method.err;
+  EXPECT_EQ(tilam("merge '" + car.string() + "' '" + car.string() + "' --init T.txt --init-pose 0 0 0 0 0 0").exit_code,
+            2);
+  EXPECT_EQ(tilam("merge '" + car.string() + "' '" + car.string() + "' --init-pose 1 2 3").exit_code, 2);
+  EXPECT_EQ(tilam("merge '" + car.string() + "'").exit_code, 2);
 }
 
 TEST(Cli, InfoOnMissingDirectoryNamesIt) {

@@ -3,6 +3,12 @@ tilam_add_test(core_tests
   LIBS tilam::core
   LABELS core)
 
+tilam_add_test(registration_tests
+  SOURCES registration_kdtree_test.cpp registration_voxel_test.cpp registration_local_geometry_test.cpp
+          registration_icp_test.cpp
+  LIBS tilam::core
+  LABELS core)
+
 # The architecture check: core/ must not include Qt, VTK or PCL (DESIGN.md §2).
 add_test(NAME Layering.CoreIncludesNoQtVtkPcl
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)

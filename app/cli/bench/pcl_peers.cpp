@@ -1,0 +1,74 @@
+#include "cli/bench/pcl_peers.h"
+
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/registration/gicp.h>
+#include <pcl/registration/icp.h>
+
+#include <chrono>
+
+namespace tilam::cli::bench {
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+Cloud::Ptr toPcl(const PointCloud& cloud) {
+  auto out = std::make_shared<Cloud>();
+  out->reserve(cloud.size());
+  for (const Eigen::Vector3d& p : cloud.points)
+    out->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z())));
+  return out;
+}
+
+Cloud::Ptr voxelized(const Cloud::Ptr& cloud, double voxel_size_m) {
+  if (voxel_size_m <= 0.0) return cloud;
+  auto out = std::make_shared<Cloud>();
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  const auto leaf = static_cast<float>(voxel_size_m);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.setInputCloud(cloud);
+  grid.filter(*out);
+  return out;
+}
+
+template <class Registration>
+PclRunResult align(Registration& reg, const Cloud::Ptr& target, const Cloud::Ptr& source,
+                   const Eigen::Isometry3d& T_init, const PclRunSettings& settings,
+                   std::chrono::steady_clock::time_point start) {
+  const Cloud::Ptr t = voxelized(target, settings.voxel_size_m);
+  const Cloud::Ptr s = voxelized(source, settings.voxel_size_m);
+  reg.setInputTarget(t);
+  reg.setInputSource(s);
+  reg.setMaxCorrespondenceDistance(settings.max_correspondence_m);
+  reg.setMaximumIterations(settings.max_iterations);
+  reg.setTransformationEpsilon(1e-8);
+  Cloud aligned;
+  reg.align(aligned, T_init.matrix().cast<float>());
+  PclRunResult r;
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.converged = reg.hasConverged();
+  r.T_target_source.matrix() = reg.getFinalTransformation().template cast<double>();
+  r.num_source_points = s->size();
+  r.num_target_points = t->size();
+  return r;
+}
+
+}  // namespace
+
+PclRunResult runPcl(const PointCloud& target, const PointCloud& source, const Eigen::Isometry3d& T_init,
+                    const PclRunSettings& settings) {
+  // Conversion to PCL's types is not timed: a PCL user would already hold PCL clouds.
+  const Cloud::Ptr t = toPcl(target), s = toPcl(source);
+  const auto start = std::chrono::steady_clock::now();
+  if (settings.method == PclMethod::Icp) {
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    return align(icp, t, s, T_init, settings, start);
+  }
+  pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
+  return align(gicp, t, s, T_init, settings, start);
+}
+
+std::string toString(PclMethod method) { return method == PclMethod::Icp ? "pcl-icp" : "pcl-gicp"; }
+
+}  // namespace tilam::cli::bench

@@ -1,0 +1,11 @@
+#pragma once
+// `tilam bench registration`: our engine against PCL 1.13 (ICP, GICP) and Open3D in the same run.
+
+#include <CLI/CLI.hpp>
+
+namespace tilam::cli::bench {
+
+/// Registers the `registration` subcommand under `bench`.
+void addRegistrationBench(CLI::App& bench, int& exit_code);
+
+}  // namespace tilam::cli::bench

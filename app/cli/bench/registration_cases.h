@@ -1,0 +1,43 @@
+#pragma once
+// The cases of `tilam bench registration`: real pairs from ../shared/data with their reference transforms,
+// and a simulated LMS200 turntable pair with an EKF-like initial guess.
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "tilam/core/point_cloud.h"
+#include "tilam/core/result.h"
+
+namespace tilam::cli::bench {
+
+/// One registration problem.
+struct RegistrationCase {
+  std::string name;         ///< e.g. "koide3", "car", "kitti-0-1", "sim-paper"
+  std::string description;  ///< where the clouds and the reference come from
+  PointCloud target, source;
+  Eigen::Isometry3d T_init = Eigen::Isometry3d::Identity();       ///< initial guess of T_target_source
+  Eigen::Isometry3d T_reference = Eigen::Isometry3d::Identity();  ///< what a correct result is
+  /// Other published results for the same pair, compared for information (name, T_target_source).
+  std::vector<std::pair<std::string, Eigen::Isometry3d>> other_references;
+};
+
+/// Names loadRegistrationCases accepts: koide3, car, kitti-0-1 ... kitti-4-5, sim-paper; "kitti" means all
+/// five KITTI pairs.
+std::vector<std::string> registrationCaseNames();
+
+/// Loads the named cases; `data_dir` is ../shared/data. An Error names the missing or bad file.
+Result<std::vector<RegistrationCase>> loadRegistrationCases(const std::filesystem::path& data_dir,
+                                                            const std::vector<std::string>& names);
+
+/// Translation (metres) and rotation (degrees) of T_a^-1 T_b.
+struct PoseError {
+  double translation_m = 0.0;
+  double rotation_deg = 0.0;
+};
+PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b);
+
+}  // namespace tilam::cli::bench

@@ -1,0 +1,66 @@
+#include "cli/registration_json.h"
+
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+#include "tilam/core/rotation.h"
+
+namespace tilam::cli {
+
+nlohmann::ordered_json matrixJson(const Eigen::Isometry3d& T) {
+  nlohmann::ordered_json rows = nlohmann::json::array();
+  for (int r = 0; r < 4; ++r) rows.push_back({T(r, 0), T(r, 1), T(r, 2), T(r, 3)});
+  return rows;
+}
+
+nlohmann::ordered_json registrationResultJson(const RegistrationResult& r) {
+  nlohmann::ordered_json information = nlohmann::json::array();
+  for (int i = 0; i < 6; ++i) {
+    nlohmann::ordered_json row = nlohmann::json::array();
+    for (int k = 0; k < 6; ++k) row.push_back(r.information(i, k));
+    information.push_back(row);
+  }
+  return {{"T_target_source", matrixJson(r.T_target_source)},
+          {"accepted", r.accepted},
+          {"rejection_reason", r.rejection_reason},
+          {"converged", r.converged},
+          {"iterations", r.iterations},
+          {"num_source_points", r.num_source_points},
+          {"num_target_points", r.num_target_points},
+          {"num_inliers", r.num_inliers},
+          {"inlier_ratio", r.inlier_ratio},
+          {"rms_m", r.rms_m},
+          {"final_cost", r.final_cost},
+          {"information_order", "rotation (rad), translation (m); right perturbation in the source frame"},
+          {"information", information},
+          {"information_ratio", r.information_ratio},
+          {"preprocess_s", r.preprocess_s},
+          {"optimize_s", r.optimize_s}};
+}
+
+std::string describeRegistration(const RegistrationResult& r) {
+  std::ostringstream s;
+  s << std::fixed;
+  const Eigen::Matrix4d M = r.T_target_source.matrix();
+  s << "T_target_source\n";
+  for (int i = 0; i < 4; ++i) {
+    s << "  ";
+    for (int k = 0; k < 4; ++k) s << std::setw(12) << std::setprecision(6) << M(i, k);
+    s << "\n";
+  }
+  const EulerZYX e = eulerFromRotation(r.T_target_source.linear());
+  const Eigen::Vector3d t = r.T_target_source.translation();
+  constexpr double kDeg = 180.0 / M_PI;
+  s << std::setprecision(4) << "pose          x " << t.x() << " m, y " << t.y() << " m, z " << t.z() << " m, roll "
+    << e.roll_rad * kDeg << " deg, pitch " << e.pitch_rad * kDeg << " deg, yaw " << e.yaw_rad * kDeg << " deg\n";
+  s << "quality       " << (r.converged ? "converged" : "NOT converged") << " in " << r.iterations
+    << " iterations, inliers " << r.num_inliers << "/" << r.num_source_points << " (" << std::setprecision(1)
+    << 100.0 * r.inlier_ratio << "%), RMS " << std::setprecision(4) << r.rms_m << " m\n";
+  s << "gate          " << (r.accepted ? "accepted" : "REJECTED: " + r.rejection_reason) << "\n";
+  s << std::setprecision(1) << "time          " << 1e3 * (r.preprocess_s + r.optimize_s) << " ms (preprocess "
+    << 1e3 * r.preprocess_s << ", optimize " << 1e3 * r.optimize_s << ")\n";
+  return s.str();
+}
+
+}  // namespace tilam::cli
