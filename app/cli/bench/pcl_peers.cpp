@@ -8,6 +8,8 @@
 
 #include <chrono>
 
+#include <Eigen/SVD>
+
 namespace tilam::cli::bench {
 namespace {
 
@@ -48,7 +50,13 @@ PclRunResult align(Registration& reg, const Cloud::Ptr& target, const Cloud::Ptr
   PclRunResult r;
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   r.converged = reg.hasConverged();
-  r.T_target_source.matrix() = reg.getFinalTransformation().template cast<double>();
+  // PCL accumulates its transform in float: after many iterations the rotation is off SO(3) by ~1e-5, enough
+  // to hide a 0.2 deg error in trace-based comparisons. Report the nearest rotation (SVD) and the defect.
+  const Eigen::Matrix4d M = reg.getFinalTransformation().template cast<double>();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(M.topLeftCorner<3, 3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  r.rotation_defect = (svd.singularValues() - Eigen::Vector3d::Ones()).cwiseAbs().maxCoeff();
+  r.T_target_source.linear() = svd.matrixU() * svd.matrixV().transpose();
+  r.T_target_source.translation() = M.topRightCorner<3, 1>();
   r.num_source_points = s->size();
   r.num_target_points = t->size();
   return r;

@@ -26,6 +26,7 @@ struct PclRunResult {
   bool converged = false;
   double seconds = 0.0;  ///< wall time from full-resolution clouds to the transform (voxel grid included)
   std::size_t num_source_points = 0, num_target_points = 0;  ///< after the voxel grid
+  double rotation_defect = 0.0;  ///< max |singular value - 1| of PCL's rotation before it was re-orthonormalised
 };
 
 /// Runs PCL's IterativeClosestPoint or GeneralizedIterativeClosestPoint from `T_init`.

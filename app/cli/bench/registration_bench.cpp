@@ -144,6 +144,7 @@ Run runPclMethod(const Options& o, const Method& m, const RegistrationCase& c) {
     run.converged = r.converged;
     run.source_points = r.num_source_points;
     run.target_points = r.num_target_points;
+    run.extra = {{"rotation_defect", r.rotation_defect}};
   });
   return run;
 }
