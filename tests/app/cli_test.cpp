@@ -194,6 +194,36 @@ TEST(CliMerge, ThreadCountDoesNotChangeTheTransform) {
   EXPECT_EQ(slurp(one), slurp(all));
 }
 
+TEST(CliBench, RegistrationBenchRunsOursAndThePeersOnTheSimulatedPair) {
+  const fs::path json = scratch("bench") / "registration.json";
+  CommandRun r = tilam("bench registration --data '" + kData.string() +
+                       "' --cases sim-paper --methods tilam-gicp,pcl-gicp-voxel,open3d-gicp-voxel --repeats 1 "
+                       "--no-scaling --json '" +
+                       json.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json doc = nlohmann::json::parse(slurp(json));
+  ASSERT_EQ(doc.at("cases").size(), 1u);
+  const auto& methods = doc.at("cases").at(0).at("methods");
+  ASSERT_GE(methods.size(), 2u);  // open3d only where python3-open3d is installed
+  for (const auto& m : methods) {
+    ASSERT_FALSE(m.contains("error")) << m.dump();
+    EXPECT_GT(m.at("median_s").get<double>(), 0.0) << m.dump();
+  }
+  const auto& ours = methods.at(0);
+  EXPECT_EQ(ours.at("method"), "tilam-gicp");
+  EXPECT_TRUE(ours.at("accurate").get<bool>()) << ours.dump();
+  EXPECT_TRUE(ours.at("accepted").get<bool>()) << ours.dump();
+}
+
+TEST(CliBench, UnknownCaseOrMethodFailsWithTheValidNames) {
+  CommandRun c = tilam("bench registration --data '" + kData.string() + "' --cases moon --no-scaling");
+  EXPECT_EQ(c.exit_code, 1);
+  EXPECT_NE(c.err.find("koide3"), std::string::npos) << c.err;
+  CommandRun m = tilam("bench registration --data '" + kData.string() + "' --methods ndt --no-scaling");
+  EXPECT_EQ(m.exit_code, 1);
+  EXPECT_NE(m.err.find("tilam-gicp"), std::string::npos) << m.err;
+}
+
 TEST(CliMerge, NoOverlapIsRejectedWithExitOneAndNothingWritten) {
   const fs::path dir = kData / "libpointmatcher-car-pair";
   const fs::path out = scratch("far") / "T.txt";

@@ -19,10 +19,14 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Result<PointCloud> readCloud(const fs::path& path) {
-  auto loaded = readPointCloud(path);
-  if (!loaded) return loaded.error();
-  return std::move(loaded->cloud);
+// Reads the case's two clouds.
+Status readPair(RegistrationCase& c, const fs::path& target, const fs::path& source) {
+  for (const auto& [path, cloud] : {std::pair{target, &c.target}, std::pair{source, &c.source}}) {
+    Result<LoadedCloud> loaded = readPointCloud(path);
+    if (!loaded) return loaded.error();
+    *cloud = std::move(loaded->cloud);
+  }
+  return Status::ok();
 }
 
 // A row-major 3x4 or 4x4 matrix from numbers.
@@ -64,16 +68,11 @@ Result<RegistrationCase> koide3(const fs::path& data) {
   RegistrationCase c;
   c.name = "koide3";
   c.description = "koide3-gicp-pair: 251371071.pcd into 251370668.pcd, reference small_gicp T_target_source";
-  auto target = readCloud(dir / "251370668.pcd");
-  if (!target) return target.error();
-  auto source = readCloud(dir / "251371071.pcd");
-  if (!source) return source.error();
+  TILAM_RETURN_IF_ERROR(readPair(c, dir / "251370668.pcd", dir / "251371071.pcd"));
   auto reference = readTransformFile(dir / "small_gicp_T_target_source.txt");
   if (!reference) return reference.error();
   auto fast_gicp = readTransformFile(dir / "fast_gicp_relative.txt");
   if (!fast_gicp) return fast_gicp.error();
-  c.target = std::move(*target);
-  c.source = std::move(*source);
   c.T_reference = *reference;
   c.other_references = {{"fast_gicp", *fast_gicp}};
   return c;
@@ -84,10 +83,7 @@ Result<RegistrationCase> car(const fs::path& data) {
   RegistrationCase c;
   c.name = "car";
   c.description = "libpointmatcher-car-pair: car_cloud401 into car_cloud400, reference gT of carCloudList.csv";
-  auto target = readCloud(dir / "car_cloud400.csv");
-  if (!target) return target.error();
-  auto source = readCloud(dir / "car_cloud401.csv");
-  if (!source) return source.error();
+  TILAM_RETURN_IF_ERROR(readPair(c, dir / "car_cloud400.csv", dir / "car_cloud401.csv"));
   auto list = readWholeFile(dir / "carCloudList.csv");
   if (!list) return list.error();
   std::istringstream lines(*list);
@@ -108,8 +104,6 @@ Result<RegistrationCase> car(const fs::path& data) {
       -0.156035, 0.981163, -0.0353594, 0, 0, 0, 1;
   auto icp_simple = rigid(documented, "libpointmatcher icp_simple result");
   if (!icp_simple) return icp_simple.error();
-  c.target = std::move(*target);
-  c.source = std::move(*source);
   c.other_references = {{"libpointmatcher icp_simple", *icp_simple}};
   return c;
 }
@@ -152,12 +146,7 @@ Result<std::vector<RegistrationCase>> kitti(const fs::path& data, const std::vec
     RegistrationCase c;
     c.name = "kitti-" + std::to_string(a) + "-" + std::to_string(b);
     c.description = std::string("KITTI 00: ") + name_b + " into " + name_a + ", reference Tr^-1 P_a^-1 P_b Tr";
-    auto target = readCloud(dir / name_a);
-    if (!target) return target.error();
-    auto source = readCloud(dir / name_b);
-    if (!source) return source.error();
-    c.target = std::move(*target);
-    c.source = std::move(*source);
+    TILAM_RETURN_IF_ERROR(readPair(c, dir / name_a, dir / name_b));
     c.T_reference = Tr.inverse() * P[static_cast<std::size_t>(a)].inverse() * P[static_cast<std::size_t>(b)] * Tr;
     cases.push_back(std::move(c));
   }
