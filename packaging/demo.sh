@@ -18,6 +18,8 @@ if [ -n "${DISPLAY:-}" ]; then
   exec "${bin}/tilam-inspector" demo-session
 fi
 mkdir -p demo-output
+# Qt wants a private runtime directory; a headless root shell often has none.
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 xvfb-run -a -s "-screen 0 1920x1200x24" \
   "${bin}/tilam-inspector" demo-session --screenshot demo-output/map.png --size 1280x800
 echo "no display: screenshots are in demo-output/"
