@@ -16,6 +16,7 @@
 #include <random>
 
 #include "io_test_util.h"
+#include "pcl_test_util.h"
 #include "tilam/io/cloud_readers.h"
 
 namespace tilam {
@@ -24,18 +25,7 @@ namespace {
 using test::freshDir;
 
 pcl::PointCloud<pcl::PointXYZI> randomPclCloud(unsigned seed, std::size_t n) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> coordinate(-30.0f, 30.0f), intensity(0.0f, 1.0f);
-  pcl::PointCloud<pcl::PointXYZI> cloud;
-  for (std::size_t i = 0; i < n; ++i) {
-    pcl::PointXYZI p;
-    p.x = coordinate(rng);
-    p.y = coordinate(rng);
-    p.z = coordinate(rng);
-    p.intensity = intensity(rng);
-    cloud.push_back(p);
-  }
-  return cloud;
+  return test::randomPclCloud(seed, n, 30.0f, 1.0f);
 }
 
 // Field `name` of point i of a PCLPointCloud2, as a double (FLOAT32 or FLOAT64 fields).

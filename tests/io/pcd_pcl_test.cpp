@@ -12,6 +12,7 @@
 #include <random>
 
 #include "io_test_util.h"
+#include "pcl_test_util.h"
 #include "tilam/io/pcd.h"
 
 namespace tilam {
@@ -20,18 +21,7 @@ namespace {
 using test::freshDir;
 
 pcl::PointCloud<pcl::PointXYZI> randomPclCloud(unsigned seed, std::size_t n) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> coordinate(-20.0f, 20.0f), intensity(0.0f, 255.0f);
-  pcl::PointCloud<pcl::PointXYZI> cloud;
-  for (std::size_t i = 0; i < n; ++i) {
-    pcl::PointXYZI p;
-    p.x = coordinate(rng);
-    p.y = coordinate(rng);
-    p.z = coordinate(rng);
-    p.intensity = intensity(rng);
-    cloud.push_back(p);
-  }
-  return cloud;
+  return test::randomPclCloud(seed, n, 20.0f, 255.0f);
 }
 
 TEST(PcdWithPcl, PclReadsOurBinaryFile) {

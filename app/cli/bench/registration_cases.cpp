@@ -90,9 +90,8 @@ Result<RegistrationCase> car(const fs::path& data) {
   bool found = false;
   for (std::string line; std::getline(lines, line);) {
     if (line.rfind("car_cloud401.csv", 0) != 0) continue;
-    const std::vector<double> v = numbersOf(line.substr(line.find(',') + 1));
-    if (v.size() != 16) return Error((dir / "carCloudList.csv").string() + ": car_cloud401.csv row has no 16 numbers");
-    auto T = rigid(fromRowMajor(v, 0), (dir / "carCloudList.csv").string());
+    auto T =
+        parseTransform(line.substr(line.find(',') + 1), (dir / "carCloudList.csv").string() + ", car_cloud401.csv row");
     if (!T) return T.error();
     c.T_reference = *T;
     found = true;
