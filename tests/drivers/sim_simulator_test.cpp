@@ -21,7 +21,7 @@ constexpr double kDeg = M_PI / 180.0;
 class SimPaper : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    Result<SimulatorConfig> config = scenarioConfig("paper", 42);
+    Result<SimulatorConfig> config = scenarioConfig("paper-tilam", 42);
     ASSERT_TRUE(config);
     Result<Simulator> sim = Simulator::create(*config);
     ASSERT_TRUE(sim) << sim.message();
@@ -107,7 +107,7 @@ Eigen::Vector3d footprintNormal(const Terrain& terrain, const RobotGeometry& g, 
 // ---------------------------------------------------------------------------------------------------------
 
 TEST(SimScenario, NamesAreListedAndUnknownNamesAreErrors) {
-  EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "paper-baseline"}));
+  EXPECT_EQ(scenarioNames(), (std::vector<std::string>{"paper", "paper-tilam"}));
   for (const std::string& name : scenarioNames()) {
     const Result<SimulatorConfig> config = scenarioConfig(name, 3);
     ASSERT_TRUE(config) << name;
@@ -118,12 +118,12 @@ TEST(SimScenario, NamesAreListedAndUnknownNamesAreErrors) {
   const Result<SimulatorConfig> bad = scenarioConfig("moon", 1);
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.message().find("moon"), std::string::npos);
-  EXPECT_NE(bad.message().find("paper, paper-baseline"), std::string::npos);
+  EXPECT_NE(bad.message().find("paper, paper-tilam"), std::string::npos);
 }
 
-TEST(SimScenario, PaperAndBaselineDifferOnlyInScanSpacing) {
-  const SimulatorConfig paper = scenarioConfig("paper", 5).value();
-  const SimulatorConfig baseline = scenarioConfig("paper-baseline", 5).value();
+TEST(SimScenario, PaperAndPaperTilamDifferOnlyInScanSpacing) {
+  const SimulatorConfig paper = scenarioConfig("paper-tilam", 5).value();
+  const SimulatorConfig baseline = scenarioConfig("paper", 5).value();
   EXPECT_EQ(paper.scan_spacing_m, 6.0);
   EXPECT_EQ(baseline.scan_spacing_m, 3.0);
   SimulatorConfig same = baseline;
@@ -191,16 +191,16 @@ TEST(SimRun, ProgressIsReportedPerScanAndCancellationIsAnError) {
     return true;
   });
   ASSERT_TRUE(session);
-  EXPECT_NE(std::find(steps.begin(), steps.end(), "scan 1 of 3"), steps.end());
-  EXPECT_NE(std::find(steps.begin(), steps.end(), "scan 3 of 3"), steps.end());
+  EXPECT_NE(std::find(steps.begin(), steps.end(), "scan 1 of 6"), steps.end());
+  EXPECT_NE(std::find(steps.begin(), steps.end(), "scan 6 of 6"), steps.end());
   int calls = 0;
   const Result<Session> cancelled = simulate(config, [&](double, std::string_view) { return ++calls < 3; });
   ASSERT_FALSE(cancelled);
   EXPECT_NE(cancelled.message().find("cancelled"), std::string::npos);
 }
 
-TEST(SimRun, BaselineScansEveryThreeMetresIncludingTheEnd) {
-  SimulatorConfig config = scenarioConfig("paper-baseline", 42).value();
+TEST(SimRun, PaperScansEveryThreeMetresIncludingTheEnd) {
+  SimulatorConfig config = scenarioConfig("paper", 42).value();
   config.laser.turntable_step_deg = 2.0;
   const Simulator sim = Simulator::create(config).value();
   const std::vector<double> times = sim.scanTimes();
@@ -253,7 +253,7 @@ TEST_F(SimPaper, ScanPointCountsArePlausible) {
 TEST_F(SimPaper, ManifestDescribesTheRun) {
   const SessionManifest& m = session_->manifest;
   EXPECT_EQ(m.source.generator, "tilam simulate");
-  EXPECT_EQ(m.source.scenario, "paper");
+  EXPECT_EQ(m.source.scenario, "paper-tilam");
   EXPECT_EQ(m.source.seed, 42u);
   EXPECT_FALSE(m.name.empty());
   EXPECT_TRUE(m.has_imu && m.has_odometry && m.has_ground_truth && m.has_markers);

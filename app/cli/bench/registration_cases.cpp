@@ -155,7 +155,7 @@ Result<std::vector<RegistrationCase>> kitti(const fs::path& data, const std::vec
 // Two consecutive TILAM scans of the simulated paper run (6 m apart), in their laser frames, with an
 // initial guess as the EKF would give it: off by 0.15 m and 1.5 deg of yaw (and a little pitch/roll).
 Result<RegistrationCase> simulatedPair() {
-  Result<sim::SimulatorConfig> config = sim::scenarioConfig("paper", 1);
+  Result<sim::SimulatorConfig> config = sim::scenarioConfig("paper-tilam", 1);
   if (!config) return config.error();
   Result<Session> session = sim::simulate(*config);
   if (!session) return session.error();

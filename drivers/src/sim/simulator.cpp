@@ -140,7 +140,7 @@ Status SimulatorConfig::validate() const {
   return Status::ok();
 }
 
-std::vector<std::string> scenarioNames() { return {"paper", "paper-baseline"}; }
+std::vector<std::string> scenarioNames() { return {"paper", "paper-tilam"}; }
 
 Result<SimulatorConfig> scenarioConfig(std::string_view name, std::uint64_t seed) {
   SimulatorConfig config;
@@ -148,9 +148,9 @@ Result<SimulatorConfig> scenarioConfig(std::string_view name, std::uint64_t seed
   config.scenario = std::string(name);
   // The paper's site (§4.1): defaults of SimulatorConfig, WorldConfig and the sensor structs.
   if (name == "paper") {
-    config.scan_spacing_m = 6.0;
-  } else if (name == "paper-baseline") {
     config.scan_spacing_m = 3.0;
+  } else if (name == "paper-tilam") {
+    config.scan_spacing_m = 6.0;
   } else {
     std::string valid;
     for (const std::string& n : scenarioNames()) valid += (valid.empty() ? "" : ", ") + n;

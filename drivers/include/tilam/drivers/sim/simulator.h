@@ -6,8 +6,9 @@
 // The run, on the session clock (t = 0 at the start of the first scan):
 //   * Distances along the path are horizontal (x-y) arc lengths of the planned path. The robot scans at
 //     s = k * scan_spacing_m for every k with s <= path_length_m (to 1e-9 m): the final position gets a scan
-//     only when the path length is a whole number of spacings. Paper: 6 m -> scans at 0, 6, 12 m (3 scans,
-//     2 ICP matches), then it drives on to 15 m; paper-baseline: 3 m -> 0, 3, 6, 9, 12, 15 m (6 scans).
+//     only when the path length is a whole number of spacings. paper: 3 m -> 0, 3, 6, 9, 12, 15 m (6 scans:
+//     the baseline's stops, of which TILAM uses 0, 6 and 12 m); paper-tilam: 6 m -> scans at 0, 6, 12 m
+//     (3 scans, 2 ICP matches), then it drives on to 15 m.
 //   * It stands still for each scan (scanDuration(laser) seconds), then drives to the next stop with a
 //     trapezoidal speed profile (acceleration_m_s2, cruise speed_m_s, measured over ground in 3D, i.e. what
 //     the wheels and encoders see), and after the last scan to the end of the path, where the run ends at
@@ -83,13 +84,15 @@ struct SimulatorConfig {
   [[nodiscard]] Status validate() const;
 };
 
-/// The scenario names scenarioConfig accepts: "paper", "paper-baseline".
+/// The scenario names scenarioConfig accepts: "paper", "paper-tilam".
 std::vector<std::string> scenarioNames();
 
 /// A named scenario with the given seed. "paper": the paper's experiment (§4.1) -- a ~10 deg grassy incline
 /// with hills (slopes 5-15 deg along the path), 16 trees, a 15 m arch-shaped path inside about
-/// 15 m x 10 m, 0.1 m/s, IMU 10 Hz, a scan every 6 m. "paper-baseline": the same world, path and seed, a
-/// scan every 3 m (the ICP-based SLAM baseline). An Error listing the valid names otherwise.
+/// 15 m x 10 m, 0.1 m/s, IMU 10 Hz, a stop-and-scan every 3 m: the ICP-based SLAM baseline's stops, so that
+/// both methods run on the same session (TILAM uses the scans about 6 m apart). "paper-tilam": the same
+/// world, path and seed with a scan every 6 m only (the TILAM robot's own run). An Error listing the valid
+/// names otherwise.
 Result<SimulatorConfig> scenarioConfig(std::string_view name, std::uint64_t seed);
 
 /// A prepared simulation: the world, the paths and the timeline of a config. Immutable; thread-safe.
