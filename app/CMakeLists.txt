@@ -20,12 +20,15 @@ target_link_libraries(tilam_bench_pcl PUBLIC tilam::core PRIVATE ${PCL_LIBRARIES
 # tilam: the command line (batch parity with the GUI).
 add_executable(tilam
   cli/main.cpp
+  cli/bench/ground_bench.cpp
   cli/bench/registration_bench.cpp
   cli/bench/registration_cases.cpp
   cli/bench_command.cpp
   cli/console.cpp
+  cli/ground_command.cpp
   cli/info_command.cpp
   cli/merge_command.cpp
+  cli/process_command.cpp
   cli/registration_json.cpp
   cli/simulate_command.cpp
 )

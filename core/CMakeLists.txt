@@ -1,6 +1,11 @@
 # tilam::core -- data model and algorithms. Eigen and the standard library only: no Qt, VTK or PCL
 # (tests/core/layering checks this).
 tilam_library(core SOURCES
+  src/ground/ground_filter.cpp
+  src/localization/ekf.cpp
+  src/pipeline/evaluation.cpp
+  src/pipeline/pipeline.cpp
+  src/pipeline/report.cpp
   src/point_cloud.cpp
   src/registration/kdtree.cpp
   src/registration/local_geometry.cpp
@@ -11,6 +16,9 @@ tilam_library(core SOURCES
   src/rotation.cpp
   src/scan.cpp
   src/session.cpp
+  src/terrain/local_fit.cpp
+  src/terrain/paper_terrain_model.cpp
+  src/terrain/surface_terrain_model.cpp
   src/trajectory.cpp
 )
 target_link_libraries(tilam_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb Threads::Threads)

@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/bench/ground_bench.h"
 #include "cli/bench/registration_bench.h"
 #include "cli/commands.h"
 #include "cli/console.h"
@@ -117,6 +118,7 @@ void addBenchCommand(CLI::App& app, int& exit_code) {
   cmd->callback([options, &exit_code] { exit_code = runBenchSimulate(*options); });
 
   bench::addRegistrationBench(*bench, exit_code);
+  bench::addGroundBench(*bench, exit_code);
 }
 
 }  // namespace tilam::cli

@@ -10,5 +10,8 @@ void addSimulateCommand(CLI::App& app, int& exit_code);
 void addInfoCommand(CLI::App& app, int& exit_code);
 void addBenchCommand(CLI::App& app, int& exit_code);
 void addMergeCommand(CLI::App& app, int& exit_code);
+void addGroundCommand(CLI::App& app, int& exit_code);
+void addProcessCommand(CLI::App& app, int& exit_code);
+void addCompareCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tilam::cli

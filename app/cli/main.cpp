@@ -25,6 +25,9 @@ int main(int argc, char** argv) {
   addSimulateCommand(app, exit_code);
   addInfoCommand(app, exit_code);
   addMergeCommand(app, exit_code);
+  addGroundCommand(app, exit_code);
+  addProcessCommand(app, exit_code);
+  addCompareCommand(app, exit_code);
   addBenchCommand(app, exit_code);
 
   try {

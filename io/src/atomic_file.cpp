@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <chrono>
 #include <cstdint>
-#include <cstdio>
+#include <cstdio>  // renameat2, RENAME_EXCHANGE (glibc >= 2.28)
 #include <system_error>
 
 #include "file_util.h"
@@ -112,6 +112,44 @@ Status syncDirectory(const std::filesystem::path& dir) {
   ::close(fd);
   // Some file systems cannot fsync directories (EINVAL); the rename itself has happened, so accept that.
   if (rc != 0 && e != EINVAL) return Error(name + ": cannot sync directory: " + osError(e));
+  return Status::ok();
+}
+
+Status installDirectory(const std::filesystem::path& temp, const std::filesystem::path& dir, bool replace) {
+  namespace fs = std::filesystem;
+  const std::string name = dir.string();
+  if (!replace) {
+    if (::rename(temp.c_str(), dir.c_str()) != 0)
+      return Error(name + ": cannot rename the written directory into place: " + osError(errno));
+    return syncDirectory(dir.parent_path());
+  }
+  fs::path old_copy;
+  if (::renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
+    old_copy = temp;
+  } else {
+    if (errno != EINVAL && errno != ENOSYS)
+      return Error(name + ": cannot exchange the written directory with the old one: " + osError(errno));
+    auto aside = createUniqueDirectory(name + ".old-");
+    if (!aside) return aside.error().withContext(name);
+    if (::rename(dir.c_str(), aside->c_str()) != 0) {
+      const int e = errno;
+      std::error_code ignored;
+      fs::remove(*aside, ignored);
+      return Error(name + ": cannot move the old directory aside: " + osError(e));
+    }
+    if (::rename(temp.c_str(), dir.c_str()) != 0) {
+      const int e = errno;
+      (void)::rename(aside->c_str(), dir.c_str());
+      return Error(name + ": cannot rename the written directory into place: " + osError(e));
+    }
+    old_copy = *aside;
+  }
+  TILAM_RETURN_IF_ERROR(syncDirectory(dir.parent_path()));
+  std::error_code ec;
+  fs::remove_all(old_copy, ec);
+  if (ec)
+    return Error(name + ": the directory was replaced, but the old copy '" + old_copy.string() +
+                 "' could not be removed: " + ec.message());
   return Status::ok();
 }
 

@@ -310,7 +310,8 @@ std::string encodeText(const PointCloud& cloud, TextSeparator separator) {
 
 }  // namespace
 
-Result<std::string> encodePointCloud(const PointCloud& cloud, CloudFormat format, TextSeparator separator) {
+Result<std::string> encodePointCloud(const PointCloud& cloud, CloudFormat format, TextSeparator separator,
+                                     const CloudWriteOptions& options) {
   if (auto s = cloud.validate(); !s) return s.error();
   for (std::size_t i = 0; i < cloud.intensity.size(); ++i)
     if (!std::isfinite(cloud.intensity[i]))
@@ -319,8 +320,9 @@ Result<std::string> encodePointCloud(const PointCloud& cloud, CloudFormat format
   const bool double_xyz = needsDouble(cloud);
   switch (format) {
     case CloudFormat::Pcd: {
+      const char* label_field = options.label_field == LabelField::Ground ? "ground" : "true_ground";
       auto bytes = io_detail::encodePcd(
-          cloud, {}, double_xyz ? io_detail::PcdCoordinates::Double : io_detail::PcdCoordinates::Float);
+          cloud, {}, double_xyz ? io_detail::PcdCoordinates::Double : io_detail::PcdCoordinates::Float, label_field);
       if (!bytes) return bytes.error();
       return std::move(*bytes);
     }
@@ -335,7 +337,7 @@ Result<std::string> encodePointCloud(const PointCloud& cloud, CloudFormat format
   return Error("point cloud: writing " + std::string(toString(format)) + " files is not supported");
 }
 
-Status writePointCloud(const std::filesystem::path& path, const PointCloud& cloud) {
+Status writePointCloud(const std::filesystem::path& path, const PointCloud& cloud, const CloudWriteOptions& options) {
   const std::string ext = lowerExtension(path);
   std::optional<CloudFormat> format;
   TextSeparator separator = TextSeparator::Space;
@@ -352,7 +354,7 @@ Status writePointCloud(const std::filesystem::path& path, const PointCloud& clou
     return Error(path.string() + ": cannot write point clouds with extension '" + path.extension().string() +
                  "' (expected .pcd, .ply, .xyz, .txt or .csv)");
   }
-  auto bytes = encodePointCloud(cloud, *format, separator);
+  auto bytes = encodePointCloud(cloud, *format, separator, options);
   if (!bytes) return bytes.error().withContext(path.string());
   return writeFileAtomically(path, *bytes);
 }

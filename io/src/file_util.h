@@ -4,6 +4,8 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <system_error>
+#include <utility>
 
 #include "tilam/core/result.h"
 
@@ -21,5 +23,28 @@ Result<std::filesystem::path> createUniqueDirectory(const std::string& base);
 
 /// fsyncs a directory so that renames and new entries in it are durable.
 [[nodiscard]] Status syncDirectory(const std::filesystem::path& dir);
+
+/// Moves the finished directory `temp` to `dir`. With `replace`, an existing `dir` is exchanged atomically
+/// (renameat2 RENAME_EXCHANGE; where the file system lacks it, the old one is moved aside first and put back
+/// on failure) and then removed: readers see the old or the new directory, never none or a partial one.
+[[nodiscard]] Status installDirectory(const std::filesystem::path& temp, const std::filesystem::path& dir,
+                                      bool replace);
+
+/// Removes a directory tree when it goes out of scope, unless released (temp directories on error paths).
+class TreeRemover {
+ public:
+  explicit TreeRemover(std::filesystem::path path) : path_(std::move(path)) {}
+  TreeRemover(const TreeRemover&) = delete;
+  TreeRemover& operator=(const TreeRemover&) = delete;
+  ~TreeRemover() {
+    if (path_.empty()) return;
+    std::error_code ignored;
+    std::filesystem::remove_all(path_, ignored);
+  }
+  void release() { path_.clear(); }
+
+ private:
+  std::filesystem::path path_;
+};
 
 }  // namespace tilam::io_detail

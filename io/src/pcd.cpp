@@ -555,7 +555,7 @@ std::size_t scanPointCount(const Scan& scan) {
 }
 
 Result<std::string> io_detail::encodePcd(const PointCloud& cloud, const std::vector<RawMeasurement>& raw,
-                                         PcdCoordinates coordinates) {
+                                         PcdCoordinates coordinates, const char* label_field) {
   if (auto s = cloud.validate(); !s) return s.error().withContext("scan");
   const std::size_t n = cloud.size();
   const bool with_raw = !raw.empty();
@@ -583,7 +583,7 @@ Result<std::string> io_detail::encodePcd(const PointCloud& cloud, const std::vec
     for (const char* name : {"range", "beam", "turntable"}) add(name, 4, 'F');
   }
   if (with_line) add("line", 4, 'I');
-  if (with_label) add("true_ground", 1, 'U');
+  if (with_label) add(label_field, 1, 'U');
 
   std::string out = "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\nFIELDS " + fields + "\nSIZE " + sizes +
                     "\nTYPE " + types + "\nCOUNT " + counts + "\nWIDTH " + std::to_string(n) +

@@ -39,10 +39,10 @@ std::string pcdPlace(std::string_view source, const PcdHeader& h, const PcdColum
 enum class PcdCoordinates { Float, Double };
 
 /// The binary PCD of `cloud` (x y z as F4 or F8, then intensity F4, range/beam/turntable F4 and line I4
-/// when `raw` is not empty, true_ground U1; see pcd.h). `raw` is empty or has one measurement per point.
-/// Errors name the point for a cloud that fails validate(), values that do not fit a float, and cloud/raw
-/// attributes that disagree.
+/// when `raw` is not empty, the labels as U1 field `label_field`, "true_ground" for scans; see pcd.h). `raw`
+/// is empty or has one measurement per point. Errors name the point for a cloud that fails validate(),
+/// values that do not fit a float, and cloud/raw attributes that disagree.
 Result<std::string> encodePcd(const PointCloud& cloud, const std::vector<RawMeasurement>& raw,
-                              PcdCoordinates coordinates);
+                              PcdCoordinates coordinates, const char* label_field = "true_ground");
 
 }  // namespace tilam::io_detail

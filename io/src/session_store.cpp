@@ -4,7 +4,6 @@
 #include "tilam/io/session_store.h"
 
 #include <fcntl.h>
-#include <stdio.h>  // renameat2, RENAME_EXCHANGE (glibc >= 2.28)
 
 #include <algorithm>
 #include <cerrno>
@@ -75,22 +74,6 @@ Status readContents(const fs::path& dir, const SessionManifest& manifest, const 
 }
 
 // Removes a directory tree when it goes out of scope, unless released.
-class TreeRemover {
- public:
-  explicit TreeRemover(fs::path path) : path_(std::move(path)) {}
-  TreeRemover(const TreeRemover&) = delete;
-  TreeRemover& operator=(const TreeRemover&) = delete;
-  ~TreeRemover() {
-    if (path_.empty()) return;
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  void release() { path_.clear(); }
-
- private:
-  fs::path path_;
-};
-
 // The manifest as the writer stores it: file names, points, indices and log flags from the data.
 Result<SessionManifest> manifestForWriting(const Session& session) {
   if (session.scans.size() != session.manifest.scans.size())
@@ -113,47 +96,6 @@ Result<SessionManifest> manifestForWriting(const Session& session) {
   m.has_ground_truth = !session.ground_truth.empty();
   m.has_markers = !session.markers.empty();
   return m;
-}
-
-// Moves the finished `temp` directory to `dir`, replacing the existing `dir` when `replace`.
-Status install(const fs::path& temp, const fs::path& dir, bool replace) {
-  const std::string name = dir.string();
-  if (!replace) {
-    if (::rename(temp.c_str(), dir.c_str()) != 0)
-      return Error(name + ": cannot rename the written session into place: " + io_detail::osError(errno));
-    return io_detail::syncDirectory(dir.parent_path());
-  }
-  // Atomic swap: readers see the old or the new session, never none.
-  fs::path old_copy;
-  if (::renameat2(AT_FDCWD, temp.c_str(), AT_FDCWD, dir.c_str(), RENAME_EXCHANGE) == 0) {
-    old_copy = temp;
-  } else {
-    if (errno != EINVAL && errno != ENOSYS)
-      return Error(name + ": cannot exchange the written session with the old one: " + io_detail::osError(errno));
-    // No RENAME_EXCHANGE on this file system: move the old one aside (onto a fresh empty directory), then
-    // the new one in; put the old one back if that fails.
-    auto aside = io_detail::createUniqueDirectory(name + ".old-");
-    if (!aside) return aside.error().withContext(name);
-    if (::rename(dir.c_str(), aside->c_str()) != 0) {
-      const int e = errno;
-      std::error_code ignored;
-      fs::remove(*aside, ignored);
-      return Error(name + ": cannot move the old session aside: " + io_detail::osError(e));
-    }
-    if (::rename(temp.c_str(), dir.c_str()) != 0) {
-      const int e = errno;
-      (void)::rename(aside->c_str(), dir.c_str());
-      return Error(name + ": cannot rename the written session into place: " + io_detail::osError(e));
-    }
-    old_copy = *aside;
-  }
-  TILAM_RETURN_IF_ERROR(io_detail::syncDirectory(dir.parent_path()));
-  std::error_code ec;
-  fs::remove_all(old_copy, ec);
-  if (ec)
-    return Error(name + ": the session was replaced, but the old copy '" + old_copy.string() +
-                 "' could not be removed: " + ec.message());
-  return Status::ok();
 }
 
 }  // namespace
@@ -219,7 +161,7 @@ Status writeSession(const fs::path& dir_in, const Session& session, const Sessio
 
   auto temp = io_detail::createUniqueDirectory(name + ".tmp-");
   if (!temp) return temp.error().withContext(name);
-  TreeRemover remove_temp(*temp);
+  io_detail::TreeRemover remove_temp(*temp);
 
   const std::size_t num_logs =
       std::size_t{manifest->has_imu} + manifest->has_odometry + manifest->has_ground_truth + manifest->has_markers;
@@ -255,7 +197,7 @@ Status writeSession(const fs::path& dir_in, const Session& session, const Sessio
   if (!step("writing session.json")) return kCancelled;
   TILAM_RETURN_IF_ERROR(writeFileAtomically(*temp / std::string(kSessionManifestFileName), *manifest_text));
 
-  TILAM_RETURN_IF_ERROR(install(*temp, dir, exists));
+  TILAM_RETURN_IF_ERROR(io_detail::installDirectory(*temp, dir, exists));
   remove_temp.release();
   (void)reportProgress(progress, 1.0, "done");
   return Status::ok();

@@ -15,6 +15,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "tilam/core/ground/ground_filter.h"
+#include "tilam/io/cloud_readers.h"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -248,6 +251,85 @@ TEST(CliMerge, BadInputsNameTheFileOrOption) {
   EXPECT_EQ(tilam("merge '" + car.string() + "'").exit_code, 2);
 }
 
+const fs::path kKittiFrame = kData / "kitti00-semantickitti-6frames" / "000000.bin";
+
+tilam::PointCloud readCloud(const fs::path& path) {
+  tilam::Result<tilam::LoadedCloud> loaded = tilam::readPointCloud(path);
+  EXPECT_TRUE(loaded.isOk()) << loaded.message();
+  return loaded.isOk() ? loaded->cloud : tilam::PointCloud{};
+}
+
+TEST(CliGround, KittiBinGetsAGroundFieldWithTheInputPointsInOrder) {
+  const fs::path out = scratch("ground") / "000000.pcd";
+  CommandRun r = tilam("ground '" + kKittiFrame.string() + "' --sensor-height 1.73 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("124668 points"), std::string::npos) << r.out;
+  const std::string text = slurp(out);
+  EXPECT_NE(text.find("FIELDS x y z intensity ground\n"), std::string::npos);
+  EXPECT_NE(text.find("TYPE F F F F U\n"), std::string::npos);  // an integer field
+
+  const tilam::PointCloud input = readCloud(kKittiFrame), written = readCloud(out);
+  ASSERT_EQ(written.size(), input.size());
+  EXPECT_EQ(written.points, input.points);  // float32 both: exact, in input order
+  EXPECT_EQ(written.intensity, input.intensity);
+  // The labels are the library's for the same cloud and sensor height.
+  tilam::Result<std::vector<tilam::PointLabel>> expected = tilam::classifyGroundInSensorFrame(input, 1.73);
+  ASSERT_TRUE(expected.isOk()) << expected.message();
+  EXPECT_EQ(written.label, *expected);
+
+  // Without --sensor-height the height is estimated from the data (KITTI: 1.73 m).
+  const fs::path estimated = out.parent_path() / "estimated.pcd";
+  CommandRun e = tilam("ground '" + kKittiFrame.string() + "' --out '" + estimated.string() + "'");
+  ASSERT_EQ(e.exit_code, 0) << e.err;
+  EXPECT_NE(e.out.find("estimated"), std::string::npos) << e.out;
+  // An existing output is kept without --force.
+  CommandRun again = tilam("ground '" + kKittiFrame.string() + "' --out '" + out.string() + "'");
+  EXPECT_EQ(again.exit_code, 1);
+  EXPECT_NE(again.err.find(out.string()), std::string::npos) << again.err;
+}
+
+TEST(CliGround, BadInputFailsNamingTheFile) {
+  const fs::path dir = scratch("ground-bad");
+  CommandRun missing = tilam("ground /nonexistent/scan.bin --out '" + (dir / "o.pcd").string() + "'");
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent/scan.bin"), std::string::npos) << missing.err;
+  const fs::path partial = dir / "partial.bin";
+  std::ofstream(partial, std::ios::binary) << std::string(24, '\0');  // one and a half KITTI records
+  CommandRun truncated = tilam("ground '" + partial.string() + "' --out '" + (dir / "o.pcd").string() + "'");
+  EXPECT_EQ(truncated.exit_code, 1);
+  EXPECT_NE(truncated.err.find(partial.string()), std::string::npos) << truncated.err;
+  EXPECT_FALSE(fs::exists(dir / "o.pcd"));
+}
+
+TEST(CliGround, MissingOrWrongArgumentsExitTwo) {
+  const std::string frame = "'" + kKittiFrame.string() + "'";
+  EXPECT_EQ(tilam("ground").exit_code, 2);
+  EXPECT_EQ(tilam("ground " + frame).exit_code, 2);                   // --out missing
+  EXPECT_EQ(tilam("ground --out x.pcd").exit_code, 2);                // INPUT missing
+  EXPECT_EQ(tilam("ground " + frame + " --out x.ply").exit_code, 2);  // the ground field is PCD only
+  EXPECT_EQ(tilam("ground " + frame + " --out x.pcd --sensor-height -1").exit_code, 2);
+}
+
+TEST(CliBench, GroundBenchWritesJsonWithTimingsAndScores) {
+  const fs::path json = scratch("bench") / "ground.json";
+  CommandRun r = tilam("bench ground --repeats 1 --json '" + json.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json doc = nlohmann::json::parse(slurp(json));
+  EXPECT_EQ(doc.at("bench"), "ground");
+  EXPECT_EQ(doc.at("threads"), 1);
+  ASSERT_EQ(doc.at("cases").size(), 2u);  // KITTI 000000 and a simulated scan
+  EXPECT_EQ(doc.at("cases").at(0).at("points"), 124668);
+  for (const auto& c : doc.at("cases")) {
+    const auto& ours = c.at("methods").at(0);
+    EXPECT_EQ(ours.at("method"), "tilam-ground");
+    EXPECT_GT(ours.at("median_s").get<double>(), 0.0) << ours.dump();
+    EXPECT_GT(ours.at("points_per_s").get<double>(), 0.0) << ours.dump();
+    EXPECT_GE(ours.at("precision").get<double>(), 0.95) << ours.dump();
+    EXPECT_GE(ours.at("recall").get<double>(), 0.95) << ours.dump();
+    EXPECT_EQ(c.at("methods").at(1).at("method"), "height-threshold");
+  }
+}
+
 TEST(Cli, InfoOnMissingDirectoryNamesIt) {
   CommandRun r = tilam("info /nonexistent/tilam-session");
   EXPECT_EQ(r.exit_code, 1);
@@ -316,6 +398,104 @@ TEST_F(SimulatedSession, InfoOnCorruptCsvRowNamesFileAndLine) {
   CommandRun r = tilam("info '" + s.string() + "'");
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("imu.csv:4"), std::string::npos) << r.err;
+}
+
+TEST_F(SimulatedSession, GroundAtTheTruePoseIsScoredAgainstTheTrueLabels) {
+  const fs::path out = scratch("ground-session") / "scan1.pcd";
+  CommandRun r = tilam("ground --session '" + dir_.string() + "' --scan 1 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("ground-truth pose"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("precision"), std::string::npos) << r.out;
+  const tilam::PointCloud scan = readCloud(dir_ / "scans" / "001.pcd"), written = readCloud(out);
+  EXPECT_EQ(written.points, scan.points);  // the laser-frame points, in scan order
+  ASSERT_EQ(written.label.size(), scan.size());
+  EXPECT_GT(std::count(written.label.begin(), written.label.end(), tilam::PointLabel::Ground), 0);
+  CommandRun bad = tilam("ground --session '" + dir_.string() + "' --scan 99 --out '" + out.string() + "' --force");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find(dir_.string()), std::string::npos) << bad.err;
+}
+
+TEST_F(SimulatedSession, ProcessWritesTrajectoryMapTerrainModelsAndReport) {
+  const fs::path s = copy("process");
+  CommandRun r = tilam("process '" + s.string() + "' --no-convergence");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path results = s / "results" / "tilam";
+  EXPECT_NE(r.out.find(results.string()), std::string::npos) << r.out;
+  const nlohmann::json report = nlohmann::json::parse(slurp(results / "report.json"));
+  EXPECT_EQ(report["format"], "tilam-report");
+  EXPECT_EQ(report["method"], "tilam");
+  EXPECT_EQ(report["scans"]["in_session"], 6);
+  EXPECT_EQ(report["scans"]["used"], 3);  // 0, 6 and 12 m
+  EXPECT_EQ(report["icp_matches"], 2);    // the paper's two matches for the 15 m path
+  EXPECT_EQ(report["table1_marker_errors"]["scored"], 12);
+  EXPECT_TRUE(report["table3_convergence"].empty());
+  EXPECT_NE(slurp(results / "report.md").find("Table 1"), std::string::npos);
+  // One TUM line per IMU sample, on the session clock.
+  const std::string tum = slurp(results / "trajectory.tum");
+  const auto lines = std::count(tum.begin(), tum.end(), '\n');
+  const std::string imu = slurp(s / "imu.csv");
+  EXPECT_EQ(lines - 1, std::count(imu.begin(), imu.end(), '\n') - 1);  // both have one header line
+  const tilam::PointCloud map = readCloud(results / "map.pcd");
+  EXPECT_GT(map.size(), 10000u);
+  EXPECT_EQ(map.label.size(), map.size());
+  EXPECT_NE(slurp(results / "map.pcd").find("ground"), std::string::npos);
+  for (const char* scan : {"000", "002", "004"}) {
+    EXPECT_TRUE(fs::exists(results / "terrain" / (std::string(scan) + ".json"))) << scan;
+    EXPECT_TRUE(fs::exists(results / "terrain" / (std::string(scan) + ".png"))) << scan;
+  }
+  // A second run replaces the directory whole and leaves no temp directory behind.
+  ASSERT_EQ(tilam("process '" + s.string() + "' --no-convergence").exit_code, 0);
+  for (const auto& e : fs::directory_iterator(s / "results"))
+    EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
+}
+
+TEST_F(SimulatedSession, BaselinesAndAblationsGetTheirOwnResults) {
+  const fs::path s = copy("baselines");
+  ASSERT_EQ(tilam("process '" + s.string() + "' --method icp-slam").exit_code, 0);
+  const nlohmann::json icp = nlohmann::json::parse(slurp(s / "results" / "icp-slam" / "report.json"));
+  EXPECT_EQ(icp["scans"]["used"], 6);
+  EXPECT_EQ(icp["icp_matches"], 5);
+  ASSERT_EQ(tilam("process '" + s.string() + "' --method odometry").exit_code, 0);
+  EXPECT_EQ(nlohmann::json::parse(slurp(s / "results" / "odometry" / "report.json"))["icp_matches"], 0);
+  ASSERT_EQ(tilam("process '" + s.string() + "' --no-terrain-update").exit_code, 0);
+  EXPECT_TRUE(fs::exists(s / "results" / "tilam-no-terrain-update" / "report.json"));
+  CommandRun init = tilam("process '" + s.string() + "' --init-error 0.1,0.1,0.1 --terrain paper --json");
+  ASSERT_EQ(init.exit_code, 0) << init.err;
+  const nlohmann::json j = nlohmann::json::parse(init.out);
+  EXPECT_EQ(j["variant"], "tilam-paper-terrain-init-0.1-0.1-0.1");
+  EXPECT_EQ(j["settings"]["terrain_model"], "paper");
+}
+
+TEST_F(SimulatedSession, CompareRunsTheMethodsSideBySideWithTableThree) {
+  const fs::path s = copy("compare");
+  const fs::path md = scratch("compare-out") / "compare.md";
+  CommandRun r =
+      tilam("compare '" + s.string() + "' --no-ablations --convergence-errors 0.2 --markdown '" + md.string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* method : {"| tilam |", "| icp-slam |", "| odometry |", "Table 3"})
+    EXPECT_NE(r.out.find(method), std::string::npos) << method << "\n" << r.out;
+  EXPECT_EQ(slurp(md), r.out);
+  const nlohmann::json report = nlohmann::json::parse(slurp(s / "results" / "tilam" / "report.json"));
+  ASSERT_EQ(report["table3_convergence"].size(), 1u);
+  EXPECT_DOUBLE_EQ(report["table3_convergence"][0]["initial_error_m"][0].get<double>(), 0.2);
+}
+
+TEST_F(SimulatedSession, ProcessBadInputsExitWithTheInputNamed) {
+  const fs::path missing = scratch("process-missing") / "nothing";
+  CommandRun r = tilam("process '" + missing.string() + "'");
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find(missing.string()), std::string::npos) << r.err;
+  EXPECT_EQ(tilam("process '" + dir_.string() + "' --method slam").exit_code, 2);
+  EXPECT_EQ(tilam("process '" + dir_.string() + "' --terrain mesh").exit_code, 2);
+  EXPECT_EQ(tilam("process '" + dir_.string() + "' --init-error 0.1,0.2").exit_code, 2);
+  EXPECT_EQ(tilam("process").exit_code, 2);
+  // A damaged scan stops the run with the file named; no results directory appears.
+  const fs::path damaged = copy("process-damaged");
+  truncateFile(damaged / "scans" / "002.pcd", 0.5);
+  CommandRun bad = tilam("process '" + damaged.string() + "' --no-convergence");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("002.pcd"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(damaged / "results" / "tilam"));
 }
 
 }  // namespace

@@ -3,9 +3,24 @@ tilam_add_test(core_tests
   LIBS tilam::core
   LABELS core)
 
+tilam_add_test(ground_tests
+  SOURCES ground_filter_test.cpp
+  LIBS tilam::core
+  LABELS core)
+
+tilam_add_test(localization_tests
+  SOURCES ekf_test.cpp evaluation_test.cpp
+  LIBS tilam::core
+  LABELS core)
+
 tilam_add_test(registration_tests
   SOURCES registration_kdtree_test.cpp registration_voxel_test.cpp registration_local_geometry_test.cpp
           registration_icp_test.cpp
+  LIBS tilam::core
+  LABELS core)
+
+tilam_add_test(terrain_tests
+  SOURCES terrain_model_test.cpp
   LIBS tilam::core
   LABELS core)
 

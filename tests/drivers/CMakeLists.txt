@@ -6,3 +6,21 @@ tilam_add_test(drivers_tests
     sim_world_test.cpp
   LIBS tilam::drivers TBB::tbb
   LABELS drivers)
+
+# Ground separation (core) on simulated scans with the ray caster's true labels.
+tilam_add_test(ground_sim_tests
+  SOURCES ground_filter_sim_test.cpp
+  LIBS tilam::drivers
+  LABELS drivers)
+
+# The TILAM pipeline and its baselines on simulated sessions (ground truth as the oracle).
+tilam_add_test(pipeline_sim_tests
+  SOURCES pipeline_sim_test.cpp
+  LIBS tilam::drivers
+  LABELS drivers)
+
+# The terrain-inclination models (core) on simulated scans, against the simulator's contact model.
+tilam_add_test(terrain_sim_tests
+  SOURCES terrain_sim_test.cpp
+  LIBS tilam::drivers
+  LABELS drivers)

@@ -7,6 +7,7 @@ tilam_add_test(io_tests
     pcd_pcl_test.cpp
     pcd_test.cpp
     session_store_test.cpp
+    terrain_store_test.cpp
     transform_file_test.cpp
     tum_test.cpp
   LIBS tilam::io
@@ -18,3 +19,8 @@ find_package(PCL 1.13 REQUIRED COMPONENTS common io)
 target_include_directories(io_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(io_tests PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(io_tests PRIVATE ${PCL_LIBRARIES})
+
+# terrain_store_test.cpp reads the terrain images with OpenCV and the JSON with nlohmann-json.
+find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+target_include_directories(io_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(io_tests PRIVATE opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

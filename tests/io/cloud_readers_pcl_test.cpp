@@ -80,6 +80,29 @@ TEST(CloudReadersWithPcl, PclReadsOurFloatPly) {
   }
 }
 
+TEST(CloudReadersWithPcl, PclReadsOurGroundLabelsAsAnUnsignedByteField) {
+  const auto dir = freshDir();
+  PointCloud cloud = ourCloud(33, 200, Eigen::Vector3d::Zero());
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    cloud.label.push_back(i % 3 ? PointLabel::Ground : PointLabel::NonGround);
+  CloudWriteOptions options;
+  options.label_field = LabelField::Ground;
+  ASSERT_TRUE(writePointCloud(dir / "ground.pcd", cloud, options));
+  pcl::PCLPointCloud2 blob;
+  ASSERT_EQ(pcl::PCDReader().read((dir / "ground.pcd").string(), blob), 0);
+  ASSERT_EQ(static_cast<std::size_t>(blob.width) * blob.height, cloud.size());
+  const auto field =
+      std::find_if(blob.fields.begin(), blob.fields.end(), [](const auto& f) { return f.name == "ground"; });
+  ASSERT_NE(field, blob.fields.end());
+  EXPECT_EQ(field->datatype, pcl::PCLPointField::UINT8);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    ASSERT_EQ(Eigen::Vector3d(pclValue(blob, "x", i), pclValue(blob, "y", i), pclValue(blob, "z", i)), cloud.points[i])
+        << i;
+    const std::uint8_t ground = blob.data[i * blob.point_step + field->offset];
+    ASSERT_EQ(ground, cloud.label[i] == PointLabel::Ground ? 1 : 0) << i;
+  }
+}
+
 TEST(CloudReadersWithPcl, PclReadsOurDoublePlyOfAGeoreferencedMap) {
   const auto dir = freshDir();
   const PointCloud cloud = ourCloud(32, 300, Eigen::Vector3d(451234.123456789, 5401234.987654321, 311.7));

@@ -474,6 +474,22 @@ TEST(CloudWrite, PcdKeepsLinesAndLabels) {
   expectSameCloud(cloud, readOk(dir / "c.pcd").cloud);
 }
 
+TEST(CloudWrite, PcdLabelsUnderTheGroundFieldReadBackAsLabels) {
+  const auto dir = freshDir();
+  const PointCloud cloud = randomCloud(25, 300, 20.0, /*intensity=*/true, /*extras=*/true);
+  CloudWriteOptions options;
+  options.label_field = LabelField::Ground;
+  ASSERT_TRUE(writePointCloud(dir / "g.pcd", cloud, options));
+  const std::string text = readText(dir / "g.pcd");
+  EXPECT_HAS(text, "FIELDS x y z intensity line ground\n");
+  EXPECT_EQ(text.find("true_ground"), std::string::npos);
+  expectSameCloud(cloud, readOk(dir / "g.pcd").cloud);
+  // The default stays true_ground (session scans do not change).
+  auto bytes = encodePointCloud(cloud, CloudFormat::Pcd);
+  ASSERT_TRUE(bytes) << bytes.message();
+  EXPECT_HAS(*bytes, " true_ground\n");
+}
+
 TEST(CloudWrite, TextHeaderOnlyWhenNeeded) {
   PointCloud cloud;
   cloud.points = {{1.5, -2.25, 1e-3}};

@@ -153,9 +153,20 @@ inline constexpr double kMaxFloatCoordinate_m = 1e4;
 /// Field separator of written text clouds.
 enum class TextSeparator { Space, Comma };
 
+/// Which PCD field the writers store PointCloud::label in. Both read back as labels (readPointCloud).
+enum class LabelField {
+  TrueGround,  ///< "true_ground": the truth (session scans, the simulator)
+  Ground,      ///< "ground": a classification, e.g. the output of `tilam ground`
+};
+
+/// Options of encodePointCloud and writePointCloud.
+struct CloudWriteOptions {
+  LabelField label_field = LabelField::TrueGround;  ///< PCD only: the U1 field of the labels
+};
+
 /// The file content of `cloud` in `format`:
-/// - Pcd: binary PCD as pcd.h describes (x y z, intensity, line, true_ground), x y z F4, or F8 when a
-///   coordinate exceeds kMaxFloatCoordinate_m.
+/// - Pcd: binary PCD as pcd.h describes (x y z, intensity, line, labels as options.label_field: 1 Ground,
+///   0 NonGround, 255 Unknown), x y z F4, or F8 when a coordinate exceeds kMaxFloatCoordinate_m.
 /// - Ply: binary_little_endian PLY, element vertex with x y z (float, or double as for PCD) and float
 ///   intensity when the cloud has intensities; lines and labels are not written.
 /// - Csv: one point per line, "x y z" or "x y z intensity", numbers in shortest round-trip form (exact),
@@ -164,10 +175,12 @@ enum class TextSeparator { Space, Comma };
 /// Errors: the cloud fails PointCloud::validate() or has a non-finite intensity (naming the point), or the
 /// format is KittiBin or Uos3d (no writer).
 Result<std::string> encodePointCloud(const PointCloud& cloud, CloudFormat format,
-                                     TextSeparator separator = TextSeparator::Space);
+                                     TextSeparator separator = TextSeparator::Space,
+                                     const CloudWriteOptions& options = {});
 
 /// encodePointCloud written atomically (atomic_file.h) to `path`, the format from its extension: .pcd, .ply,
 /// .xyz/.txt (Space), .csv (Comma). Other extensions are an Error.
-[[nodiscard]] Status writePointCloud(const std::filesystem::path& path, const PointCloud& cloud);
+[[nodiscard]] Status writePointCloud(const std::filesystem::path& path, const PointCloud& cloud,
+                                     const CloudWriteOptions& options = {});
 
 }  // namespace tilam

@@ -1,0 +1,340 @@
+// tilam process / tilam compare: the TILAM pipeline and its baselines over recorded sessions.
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli/commands.h"
+#include "cli/console.h"
+#include "tilam/core/pipeline/pipeline.h"
+#include "tilam/core/pipeline/report.h"
+#include "tilam/io/atomic_file.h"
+#include "tilam/io/results_store.h"
+#include "tilam/io/session_store.h"
+
+namespace tilam::cli {
+namespace {
+
+// The options both commands share: how the pipeline runs.
+struct PipelineOptions {
+  std::string terrain = "surface";
+  bool no_terrain_update = false;
+  std::vector<double> init_error;  // X Y Z metres
+  std::optional<int> threads;
+  std::vector<double> convergence_errors = {0.1, 0.2, 0.3, 0.4};
+  double convergence_threshold_m = 0.02;
+  bool no_convergence = false;
+};
+
+struct ProcessOptions {
+  std::string session;
+  std::string method = "tilam";
+  std::string out;
+  PipelineOptions pipeline;
+  bool json = false;
+};
+
+struct CompareOptions {
+  std::vector<std::string> sessions;
+  std::vector<std::string> methods = {"tilam", "icp-slam", "odometry"};
+  bool ablations = true;
+  PipelineOptions pipeline;
+  std::string markdown_out, json_out;
+};
+
+std::string fixed(double value, int digits) {
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
+  return buffer;
+}
+
+Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method) {
+  PipelineSettings s;
+  if (Status st = fromString(method, s.method); !st) return Error("--method: " + st.message());
+  if (Status st = fromString(o.terrain, s.terrain); !st) return Error("--terrain: " + st.message());
+  s.terrain_update = !o.no_terrain_update;
+  if (!o.init_error.empty()) {
+    if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
+    s.initial_position_error_m = Eigen::Vector3d(o.init_error[0], o.init_error[1], o.init_error[2]);
+  }
+  if (o.threads) s.registration.num_threads = *o.threads;
+  if (Status st = s.validate(); !st) return st.error();
+  return s;
+}
+
+Result<Session> loadSession(const std::string& dir) {
+  ProgressBar bar("read " + dir);
+  Result<Session> session = readSession(dir, bar.callback());
+  if (!session) return session.error();
+  return session;
+}
+
+// One run: pipeline, report (with Table 3 for TILAM when asked), results written.
+struct RunOutput {
+  ProcessReport report;
+  std::string results_dir;
+};
+
+Result<RunOutput> runOne(const std::string& session_dir, const Session& session, const PipelineSettings& settings,
+                         const PipelineOptions& o, bool convergence) {
+  const std::string variant = runVariantName(settings);
+  Result<PipelineResult> result = [&] {
+    ProgressBar bar(variant);
+    return runPipeline(session, settings, bar.callback());
+  }();
+  if (!result) return result.error().withContext(session_dir + ": " + variant);
+  ProcessReport report = makeReport(session, *result);
+  if (convergence && settings.method == LocalizationMethod::Tilam && settings.terrain_update &&
+      settings.initial_position_error_m.isZero()) {
+    std::vector<Eigen::Vector3d> errors;
+    for (double e : o.convergence_errors) errors.push_back(Eigen::Vector3d::Constant(e));
+    ProgressBar bar(variant + " convergence");
+    Result<std::vector<ConvergenceRow>> rows =
+        convergenceStudy(session, settings, *result, errors, o.convergence_threshold_m, bar.callback());
+    if (!rows) return rows.error().withContext(session_dir + ": " + variant);
+    report.convergence = std::move(rows).value();
+  }
+  RunOutput out;
+  out.results_dir = runResultsDirectory(session_dir, variant).string();
+  if (Status s = writeRunResults(out.results_dir, *result, report); !s) return s.error();
+  out.report = std::move(report);
+  return out;
+}
+
+std::string summaryLine(const ProcessReport& r) {
+  std::string line = r.variant + ": " + std::to_string(r.num_scans_used) + "/" + std::to_string(r.num_scans) +
+                     " scans, " + std::to_string(r.num_icp_accepted) + "/" + std::to_string(r.num_icp_matches) +
+                     " ICP matches accepted";
+  if (r.markers)
+    line += ", marker error d mean " + fixed(r.markers->d.mean_m, 4) + " m (max " + fixed(r.markers->d.max_abs_m, 4) +
+            " m)";
+  if (r.trajectory_errors) line += ", ATE RMSE " + fixed(r.trajectory_errors->ate.rms_m, 4) + " m";
+  line += ", time " + fixed(r.timing.total_s, 3) + " s";
+  return line;
+}
+
+int runProcess(const ProcessOptions& o) {
+  Result<PipelineSettings> settings = pipelineSettings(o.pipeline, o.method);
+  if (!settings) return fail(settings.message());
+  Result<Session> session = loadSession(o.session);
+  if (!session) return fail(session.message());
+  Result<RunOutput> run = runOne(o.session, *session, *settings, o.pipeline, !o.pipeline.no_convergence);
+  if (!run) return fail(run.message());
+  if (!o.out.empty()) {
+    // --out copies the report elsewhere as well (the results directory is always written).
+    if (Status s = writeFileAtomically(o.out, formatReportJson(run->report)); !s) return fail(s.message());
+  }
+  if (o.json) {
+    std::cout << formatReportJson(run->report);
+  } else {
+    std::cout << summaryLine(run->report) << "\n";
+    for (const ConvergenceRow& c : run->report.convergence)
+      std::cout << "  initial error " << fixed(c.initial_error_m.x(), 2) << " m per axis: "
+                << (c.period_s >= 0.0 ? "converges in " + fixed(c.period_s, 1) + " s"
+                                      : std::string("does not converge"))
+                << "\n";
+    std::cout << "results: " << run->results_dir << "\n";
+  }
+  return kExitOk;
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// compare
+
+struct Row {
+  std::string session;
+  ProcessReport report;
+};
+
+std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<std::string>& variants) {
+  std::string md =
+      "| session | run | scans used | ICP matches | mean d (m) | var d (m²) | max d (m) | mean x | mean y | "
+      "mean z | ATE RMSE (m) | localization (s) | matching (s) | total (s) |\n";
+  md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const Row& row : rows) {
+    const ProcessReport& r = row.report;
+    md += "| " + row.session + " | " + r.variant + " | " + std::to_string(r.num_scans_used) + " | " +
+          std::to_string(r.num_icp_accepted) + "/" + std::to_string(r.num_icp_matches) + " | ";
+    if (r.markers) {
+      const MarkerErrors& m = *r.markers;
+      md += fixed(m.d.mean_m, 4) + " | " + fixed(m.d.variance_m2, 5) + " | " + fixed(m.d.max_abs_m, 4) + " | " +
+            fixed(m.x.mean_m, 4) + " | " + fixed(m.y.mean_m, 4) + " | " + fixed(m.z.mean_m, 4) + " | ";
+    } else {
+      md += "| | | | | | ";
+    }
+    md += (r.trajectory_errors ? fixed(r.trajectory_errors->ate.rms_m, 4) : std::string()) + " | " +
+          fixed(r.timing.localization_total_s, 4) + " | " + fixed(r.timing.matching_total_s, 4) + " | " +
+          fixed(r.timing.total_s, 4) + " |\n";
+  }
+  // Means over the sessions (the paper averages five trials).
+  std::size_t num_sessions = 0;
+  for (std::size_t i = 0; i < rows.size(); ++i)
+    if (i == 0 || rows[i].session != rows[i - 1].session) ++num_sessions;
+  if (num_sessions > 1) {
+    md += "\nMean over " + std::to_string(num_sessions) + " sessions:\n\n";
+    md += "| run | mean d (m) | var d (m²) | mean x | mean y | mean z | ICP matches | total (s) | best on |\n";
+    md += "|---|---|---|---|---|---|---|---|---|\n";
+    for (const std::string& v : variants) {
+      double d = 0, var = 0, x = 0, y = 0, z = 0, total = 0, matches = 0;
+      int n = 0, best = 0;
+      for (const Row& row : rows) {
+        if (row.report.variant != v || !row.report.markers) continue;
+        const MarkerErrors& m = *row.report.markers;
+        d += m.d.mean_m, var += m.d.variance_m2, x += m.x.mean_m, y += m.y.mean_m, z += m.z.mean_m;
+        total += row.report.timing.total_s;
+        matches += static_cast<double>(row.report.num_icp_matches);
+        ++n;
+        // Best among the three methods of the same session (ablations do not compete).
+        bool is_best = true;
+        for (const Row& other : rows)
+          if (other.session == row.session && other.report.markers && other.report.variant != v &&
+              (other.report.variant == "tilam" || other.report.variant == "icp-slam" ||
+               other.report.variant == "odometry") &&
+              other.report.markers->d.mean_m < m.d.mean_m)
+            is_best = false;
+        if (is_best) ++best;
+      }
+      if (n == 0) continue;
+      md += "| " + v + " | " + fixed(d / n, 4) + " | " + fixed(var / n, 5) + " | " + fixed(x / n, 4) + " | " +
+            fixed(y / n, 4) + " | " + fixed(z / n, 4) + " | " + fixed(matches / n, 1) + " | " + fixed(total / n, 4) +
+            " | " + std::to_string(best) + " of " + std::to_string(n) + " |\n";
+    }
+  }
+  return md;
+}
+
+std::string convergenceMarkdown(const std::vector<Row>& rows) {
+  std::string md;
+  for (const Row& row : rows) {
+    if (row.report.convergence.empty()) continue;
+    if (md.empty()) {
+      md = "\nTable 3 (TILAM, convergence period from the start of the motion, threshold " +
+           fixed(row.report.convergence[0].threshold_m, 3) + " m):\n\n| session |";
+      for (const ConvergenceRow& c : row.report.convergence) md += " " + fixed(c.initial_error_m.x(), 2) + " m |";
+      md += "\n|---|";
+      for (std::size_t i = 0; i < row.report.convergence.size(); ++i) md += "---|";
+      md += "\n";
+    }
+    md += "| " + row.session + " |";
+    for (const ConvergenceRow& c : row.report.convergence)
+      md += " " + (c.period_s >= 0.0 ? fixed(c.period_s, 1) + " s" : std::string("no")) + " |";
+    md += "\n";
+  }
+  if (!md.empty()) md += "| paper | 3.5 s | 4 s | 28 s | 32 s |\n";
+  return md;
+}
+
+int runCompare(const CompareOptions& o) {
+  std::vector<std::pair<std::string, PipelineSettings>> runs;
+  for (const std::string& method : o.methods) {
+    Result<PipelineSettings> s = pipelineSettings(o.pipeline, method);
+    if (!s) return fail(s.message());
+    runs.emplace_back(method, *s);
+    if (o.ablations && s->method == LocalizationMethod::Tilam) {
+      PipelineSettings no_terrain = *s;
+      no_terrain.terrain_update = false;
+      runs.emplace_back(method, no_terrain);
+      PipelineSettings other = *s;
+      other.terrain = s->terrain == TerrainModelKind::Surface ? TerrainModelKind::Paper : TerrainModelKind::Surface;
+      runs.emplace_back(method, other);
+    }
+  }
+  std::vector<std::string> variants;
+  for (const auto& run : runs) variants.push_back(runVariantName(run.second));
+
+  std::vector<Row> rows;
+  nlohmann::json all = nlohmann::json::array();
+  for (const std::string& dir : o.sessions) {
+    Result<Session> session = loadSession(dir);
+    if (!session) return fail(session.message());
+    for (const auto& run : runs) {
+      const bool convergence = !o.pipeline.no_convergence && run.second.method == LocalizationMethod::Tilam &&
+                               run.second.terrain_update && run.second.terrain == TerrainModelKind::Surface;
+      Result<RunOutput> out = runOne(dir, *session, run.second, o.pipeline, convergence);
+      if (!out) return fail(out.message());
+      std::cerr << "  " << dir << ": " << summaryLine(out->report) << "\n";
+      all.push_back(nlohmann::json::parse(formatReportJson(out->report)));
+      rows.push_back({dir, std::move(out->report)});
+    }
+  }
+  const std::string md = comparisonMarkdown(rows, variants) + convergenceMarkdown(rows);
+  std::cout << md;
+  if (!o.markdown_out.empty()) {
+    if (Status s = writeFileAtomically(o.markdown_out, md); !s) return fail(s.message());
+  }
+  if (!o.json_out.empty()) {
+    if (Status s = writeFileAtomically(o.json_out, all.dump(2) + "\n"); !s) return fail(s.message());
+  }
+  return kExitOk;
+}
+
+void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
+  cmd->add_option("--terrain", o.terrain,
+                  "Robot-terrain inclination model: surface (height grid with local plane fits) or paper (the\n"
+                  "paper's triangle patches along the path with linear fits h1, h2, h3)")
+      ->check(CLI::IsMember({"surface", "paper"}))
+      ->capture_default_str();
+  cmd->add_flag("--no-terrain-update", o.no_terrain_update,
+                "TILAM without the terrain constraint (ablation: dead reckoning + IMU between scans)");
+  cmd->add_option("--init-error", o.init_error, "Add X,Y,Z metres to the EKF's initial position (Table 3)")
+      ->delimiter(',')
+      ->expected(3);
+  cmd->add_option("--threads", o.threads, "Threads of the registration (0: all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--convergence-errors", o.convergence_errors,
+                  "Initial errors per axis for Table 3, metres (TILAM runs)")
+      ->delimiter(',')
+      ->capture_default_str();
+  cmd->add_option("--convergence-threshold", o.convergence_threshold_m,
+                  "Table 3: converged once the run stays this close to the run without the error, metres")
+      ->check(CLI::Range(1e-6, 10.0))
+      ->capture_default_str();
+  cmd->add_flag("--no-convergence", o.no_convergence, "Skip Table 3 (saves one pipeline run per initial error)");
+}
+
+}  // namespace
+
+void addProcessCommand(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<ProcessOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "process",
+      "Localize and map a session: the TILAM EKF (encoders + IMU, terrain-inclination constraint between scans)\n"
+      "with ICP at the scans about 6 m apart, or a baseline. Writes SESSION/results/<run>/: trajectory.tum,\n"
+      "map.pcd, terrain/NNN.json (+ .png height maps), report.json and report.md (Tables 1-3, ATE/RPE).");
+  cmd->add_option("SESSION", o->session, "Session directory (see tilam simulate)")->required();
+  cmd->add_option("--method", o->method,
+                  "tilam (the paper's method), icp-slam (the paper's baseline: dead reckoning, ICP at a scan every\n"
+                  "3 m), odometry (dead reckoning alone)")
+      ->check(CLI::IsMember({"tilam", "icp-slam", "odometry"}))
+      ->capture_default_str();
+  addPipelineOptions(cmd, o->pipeline);
+  cmd->add_option("--out", o->out, "Also write report.json here");
+  cmd->add_flag("--json", o->json, "Print report.json instead of the summary");
+  cmd->callback([o, &exit_code] { exit_code = runProcess(*o); });
+}
+
+void addCompareCommand(CLI::App& app, int& exit_code) {
+  auto o = std::make_shared<CompareOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "compare",
+      "Run the methods on one or more sessions and print them side by side (Table 1 at the markers, ICP\n"
+      "matches, Table 2 times; Table 3 for TILAM), with the mean over the sessions when there are several (the\n"
+      "paper averages five trials). Each run's results are written as by tilam process.");
+  cmd->add_option("SESSION", o->sessions, "Session directories")->required();
+  cmd->add_option("--methods", o->methods, "Methods to run")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"tilam", "icp-slam", "odometry"}))
+      ->capture_default_str();
+  cmd->add_flag("!--no-ablations", o->ablations,
+                "Skip TILAM's ablations (without the terrain update; with the other terrain model)");
+  addPipelineOptions(cmd, o->pipeline);
+  cmd->add_option("--markdown", o->markdown_out, "Write the comparison as Markdown here");
+  cmd->add_option("--json", o->json_out, "Write every run's report as one JSON array here");
+  cmd->callback([o, &exit_code] { exit_code = runCompare(*o); });
+}
+
+}  // namespace tilam::cli

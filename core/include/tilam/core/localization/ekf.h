@@ -1,0 +1,173 @@
+#pragma once
+// The pose EKF of TILAM (DESIGN.md §3.4, the paper's eq. 10-11 with its errata).
+//
+// State s = [x y z yaw pitch roll bx by bz]: the paper's six -- the base origin in W (metres) and the
+// attitude of B in W in the one convention of rotation.h (ZYX, positive pitch = nose down; the paper's
+// alpha = -pitch) -- plus the three gyro biases (rad/s). The biases are ours: an unmodelled bias of 0.001 rad/s
+// makes the integrated attitude lag the IMU's by about 0.1 deg while the filter believes it to 0.05 deg, and
+// on gentle terrain (slopes changing by 1 deg per metre) the terrain constraint turns that into a 10 cm
+// position error. With the biases estimated (observable at once while the robot stands for a scan) the
+// attitude states are unbiased.
+//
+// Prediction (eq. 10): p += dt * R(yaw, pitch, roll) * (v, 0, 0) with v the encoder forward speed (no slip
+// sideways or up, as the paper assumes), and (yaw, pitch, roll) += dt * E(pitch, roll) * (w - b) with w the
+// IMU body rates; b is a slow random walk. E is eulerRatesFromBodyRates: the paper's B with its rows put in
+// state order (DESIGN.md §3.4); the first column of R is the paper's A times (v, 0, 0), derived from the
+// convention rather than copied (A's typos do not touch its first column). The Jacobian F = ds'/ds is
+// analytic.
+//
+// Measurements:
+//   * IMU attitude (eq. 11, left side): the NAV440 reports yaw, pitch and roll; h(s) = (yaw, pitch, roll).
+//   * Terrain (eq. 11, right side): the terrain model predicts the attitude (and, for the surface model, the
+//     base height) of a robot standing at the state's position and heading. The paper compares the IMU
+//     angles directly with that prediction. We split it in two equivalent, better-conditioned parts: the IMU
+//     measures the attitude states (above), and the terrain adds the constraint
+//         0 = (pitch, roll[, yaw]) - model(x, y, z, yaw)   and   0 = z - model_z(x, y, yaw),
+//     whose noise is the model's own uncertainty. Together they carry the paper's information (IMU attitude
+//     against the model at the state), keep the IMU noise and the model error apart (they are independent),
+//     and keep the attitude states observed, which the prediction needs. A terrain constraint is applied at
+//     most once per terrain_update_spacing_m of travel: the model error is a function of position, so
+//     repeating it at the same place (standing) would count the same error many times.
+//   * Pose (ICP): an accepted merge measures the whole pose with the covariance of the registration.
+//
+// Updates use the Joseph form and re-symmetrise, so P stays symmetric positive definite; angle residuals and
+// angle states are wrapped to (-pi, pi]. Not thread-safe (one filter per thread); cheap to copy.
+
+#include <optional>
+
+#include <Eigen/Geometry>
+
+#include "tilam/core/result.h"
+#include "tilam/core/rotation.h"
+#include "tilam/core/terrain/terrain_model.h"
+
+namespace tilam {
+
+/// A pose as [x y z yaw pitch roll], and its covariance.
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+/// The EKF state [x y z yaw pitch roll bx by bz], and its covariance.
+inline constexpr int kEkfStateSize = 9;
+using EkfState = Eigen::Matrix<double, kEkfStateSize, 1>;
+using EkfCovariance = Eigen::Matrix<double, kEkfStateSize, kEkfStateSize>;
+
+/// Indices into the EKF state.
+enum EkfIndex : int {
+  kStateX = 0,
+  kStateY = 1,
+  kStateZ = 2,
+  kStateYaw = 3,
+  kStatePitch = 4,
+  kStateRoll = 5,
+  kStateBiasX = 6,  ///< gyro bias about x_B, rad/s (then y_B, z_B)
+};
+
+/// The pose of a pose vector (the first six entries of a state), and back.
+Eigen::Isometry3d poseFromState(const Vector6d& s);
+Vector6d stateFromPose(const Eigen::Isometry3d& T_W_B);
+
+/// The noise models of the filter. Sensor sigmas default to the session's sensor structs (session.h); the
+/// pipeline copies them from the manifest.
+struct EkfSettings {
+  // Process noise.
+  double speed_noise_m_s = 0.002;             ///< white noise of one encoder speed sample (1 sigma)
+  double slip_fraction = 0.03;                ///< slowly varying wheel slip, 1 sigma, fraction of the speed
+  double slip_correlation_time_s = 20.0;      ///< its correlation time: the slip acts as a random walk of the
+                                              ///< position with spectral density 2 slip^2 tau v^2 (m^2/s)
+  double lateral_speed_fraction = 0.01;       ///< sideways and vertical slip, 1 sigma, fraction of the speed
+  double rate_noise_rad_s = 0.002;            ///< white noise of the IMU body rates
+  double rate_bias_rad_s = 0.001;             ///< 1 sigma of the gyro bias at the start (the bias states' prior)
+  double rate_bias_walk_rad_s_sqrt_s = 1e-5;  ///< random walk of the gyro bias (rad/s per sqrt(s))
+  // Measurement noise.
+  double attitude_noise_rad = 0.0035;  ///< IMU yaw/pitch/roll, 1 sigma
+  /// Lower bounds of the terrain model's sigmas: the robot is not a rigid plate on a fitted surface (tyres,
+  /// grass, the model's smoothing), whatever the fit residuals say.
+  double terrain_min_angle_sigma_rad = 0.004;
+  double terrain_min_height_sigma_m = 0.01;
+  /// Horizontal travel between two terrain constraints. The model's error is a smooth function of position
+  /// (its fits span metres), so constraints close together repeat the same error; on the paper's worlds 0.05 m
+  /// made TILAM worse than without the terrain on every seed, 0.5 to 1 m keeps the constraints about
+  /// independent.
+  double terrain_update_spacing_m = 0.5;
+  /// Mahalanobis gate of a terrain constraint (chi-square, 3 degrees of freedom, 99.9 %): a prediction this
+  /// far from the state (edge of the model, a misfit) is skipped, not applied.
+  double terrain_gate_chi2 = 16.27;
+  /// Lower bounds of the ICP pose covariance: the registration's Hessian is overconfident (correlated
+  /// neighbours, sampling), and a scan is only as good as the laser's centimetre noise.
+  double icp_min_translation_sigma_m = 0.005;
+  double icp_min_rotation_sigma_rad = 0.001;
+
+  /// Ok, or an Error naming the first non-finite or out-of-range field.
+  [[nodiscard]] Status validate() const;
+};
+
+/// What a terrain update did.
+enum class TerrainUpdateOutcome {
+  Applied,     ///< the constraint was applied
+  NotDue,      ///< less than terrain_update_spacing_m since the last one
+  NotCovered,  ///< the model does not cover the state's position
+  Gated,       ///< rejected by the Mahalanobis gate
+};
+
+/// The filter.
+class PoseEkf {
+ public:
+  /// Starts at pose s0 with covariance P0 (symmetric positive definite; else std::invalid_argument), zero gyro
+  /// biases with sigma settings.rate_bias_rad_s; settings validated (std::invalid_argument on failure: a
+  /// broken precondition of the caller).
+  PoseEkf(const Vector6d& s0, const Matrix6d& P0, const EkfSettings& settings);
+
+  const EkfState& state() const noexcept { return s_; }
+  const EkfCovariance& covariance() const noexcept { return P_; }
+  Vector6d poseState() const { return s_.head<6>(); }
+  Eigen::Isometry3d pose() const { return poseFromState(s_.head<6>()); }
+  const EkfSettings& settings() const noexcept { return settings_; }
+
+  /// Eq. 10 over dt_s >= 0 with forward speed v (m/s) and body rates w (rad/s).
+  void predict(double speed_m_s, const Eigen::Vector3d& rate_B_rad_s, double dt_s);
+
+  /// The IMU attitude measurement (eq. 11, left side). Returns the squared Mahalanobis distance of the
+  /// innovation.
+  double updateAttitude(const EulerZYX& measured);
+
+  /// The terrain constraint of `model` at the current state (see the header comment).
+  TerrainUpdateOutcome updateTerrain(const TerrainModel& model);
+
+  /// A pose measurement T_W_B with covariance `covariance` (6x6 in state coordinates: x y z yaw pitch roll).
+  /// The settings' ICP floors are added to its diagonal. Returns the squared Mahalanobis distance.
+  double updatePose(const Eigen::Isometry3d& T_W_B, const Matrix6d& covariance);
+
+  /// Restarts the spacing of terrain constraints (after a new terrain model is installed).
+  void resetTerrainSpacing() noexcept { last_terrain_xy_.reset(); }
+
+  // The pieces, exposed for the tests (finite differences, closed-form Kalman filter).
+  /// The predicted state (eq. 10).
+  static EkfState predictState(const EkfState& s, double speed_m_s, const Eigen::Vector3d& rate_B_rad_s, double dt_s);
+  /// d predictState / d s, analytic.
+  static EkfCovariance predictJacobian(const EkfState& s, double speed_m_s, const Eigen::Vector3d& rate_B_rad_s,
+                                       double dt_s);
+  /// The process noise added over one prediction.
+  EkfCovariance processNoise(const EkfState& s, double speed_m_s, double dt_s) const;
+
+  /// The terrain constraint at s: residual r(s) (0 is the measurement), its Jacobian dr/ds and its noise
+  /// covariance; rows are the predicted quantities in the order yaw, pitch, roll, z (those the model predicts).
+  struct TerrainConstraint {
+    Eigen::VectorXd residual;
+    Eigen::MatrixXd jacobian;
+    Eigen::MatrixXd noise;
+  };
+  /// Empty when the model does not cover s.
+  std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model) const;
+
+ private:
+  // Kalman update with innovation y = z - h(s) (angles already wrapped), H = dh/ds, noise R. Returns y^T S^-1 y.
+  double update(const Eigen::VectorXd& innovation, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R);
+  double mahalanobis(const Eigen::VectorXd& innovation, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) const;
+
+  EkfState s_;
+  EkfCovariance P_;
+  EkfSettings settings_;
+  std::optional<Eigen::Vector2d> last_terrain_xy_;
+};
+
+}  // namespace tilam

@@ -1,0 +1,160 @@
+#pragma once
+// The localization and mapping pipeline (DESIGN.md §3): TILAM and its two baselines over one session.
+//
+//   tilam     the paper's method. The EKF (localization/ekf.h) runs at the IMU rate on encoder speed and IMU
+//             rates, with the IMU attitude and -- between two scans -- the terrain constraint of the model
+//             fitted to the ground points of the last scan. The robot scans about every tilam_spacing_m;
+//             at each scan after the first, ICP aligns the non-ground points to the map from the EKF pose,
+//             an accepted merge corrects the EKF with the registration's covariance, the scan joins the map
+//             and its ground points give the next terrain model.
+//   icp-slam  the paper's baseline (§4.1, after Nüchter et al.): the same EKF without the terrain constraint
+//             (dead reckoning on encoders and IMU), a scan about every icp_slam_spacing_m, ICP at each.
+//   odometry  dead reckoning alone: no ICP; every scan is put into the map at its dead-reckoned pose.
+//
+// Which scans a method uses: the first, then each scan whose encoder distance since the last used scan is at
+// least (1 - scan_spacing_tolerance) times the method's spacing. A session recorded for the baseline (a stop
+// every 3 m) therefore serves both: TILAM uses every other stop. Scans a method does not use are left out of
+// its map and its run, as if the robot had not stopped there.
+//
+// The same registration engine and settings serve every method. World frame: the base pose at the start of
+// the session is the origin with the IMU's first attitude (DESIGN.md §3; the simulator's ground truth uses the
+// same frame). The first scan is placed there and defines the map; an injected initial error
+// (initial_position_error_m, Table 3) is an error of the EKF's state against that map.
+
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "tilam/core/ground/ground_filter.h"
+#include "tilam/core/localization/ekf.h"
+#include "tilam/core/point_cloud.h"
+#include "tilam/core/progress.h"
+#include "tilam/core/registration/registration.h"
+#include "tilam/core/result.h"
+#include "tilam/core/session.h"
+#include "tilam/core/terrain/paper_terrain_model.h"
+#include "tilam/core/terrain/surface_terrain_model.h"
+#include "tilam/core/terrain/terrain_model.h"
+#include "tilam/core/trajectory.h"
+
+namespace tilam {
+
+/// The localization methods of `tilam process --method`.
+enum class LocalizationMethod { Tilam, IcpSlam, Odometry };
+/// The robot-terrain inclination models of `--terrain`.
+enum class TerrainModelKind { Surface, Paper };
+
+const char* toString(LocalizationMethod method);  ///< "tilam", "icp-slam", "odometry"
+const char* toString(TerrainModelKind kind);      ///< "surface", "paper"
+/// Parses the names above; the error lists the accepted names.
+[[nodiscard]] Status fromString(std::string_view text, LocalizationMethod& out);
+[[nodiscard]] Status fromString(std::string_view text, TerrainModelKind& out);
+
+/// Every knob of runPipeline.
+struct PipelineSettings {
+  LocalizationMethod method = LocalizationMethod::Tilam;
+  TerrainModelKind terrain = TerrainModelKind::Surface;
+  /// false: TILAM without the terrain constraint (ablation, `--no-terrain-update`).
+  bool terrain_update = true;
+  double tilam_spacing_m = 6.0;         ///< paper §4.1: a TILAM scan about every six metres
+  double icp_slam_spacing_m = 3.0;      ///< paper §4.1: the baseline scans every three metres
+  double scan_spacing_tolerance = 0.1;  ///< fraction of the spacing the encoder distance may fall short
+  /// Error added to the EKF's initial position (`--init-error`, Table 3); the filter is told about it: its
+  /// initial sigma per axis is max(initial_position_sigma_m, |error|).
+  Eigen::Vector3d initial_position_error_m = Eigen::Vector3d::Zero();
+  double initial_position_sigma_m = 0.005;  ///< the start defines W: known to the laser's precision
+  double initial_attitude_sigma_rad = 0.01;
+  /// Edge of the voxels that deduplicate the global map (each class separately, so labels survive).
+  double map_voxel_m = 0.05;
+  /// The terrain model is fitted to the ground points within this horizontal distance of the scan: the robot
+  /// drives about tilam_spacing_m before the next scan, plus the model's 2 m fits and a margin.
+  double terrain_radius_m = 10.0;
+  /// ... reduced to voxel centroids of this edge first. The turntable scan is very dense next to the robot;
+  /// against 2 m fits on 0.5 m cells, 0.2 m centroids cost nothing in accuracy (0.065 deg RMS pitch against
+  /// 0.072 deg from all points on the paper scenario's first scan) and cut the fit from 0.38 s to 0.03 s.
+  double terrain_voxel_m = 0.2;
+  /// Copy the sensor sigmas of the session's manifest into the EKF settings (the recorded sensor models).
+  bool ekf_noise_from_session = true;
+
+  GroundFilterSettings ground;
+  SurfaceTerrainSettings surface;
+  PaperTerrainSettings paper;
+  EkfSettings ekf;
+  RegistrationSettings registration;
+
+  /// Ok, or an Error naming the first bad field (sub-structs prefixed by their name).
+  [[nodiscard]] Status validate() const;
+};
+
+/// The terrain model built from one scan.
+struct TerrainSnapshot {
+  int scan_index = 0;
+  std::shared_ptr<const SurfaceTerrainModel> surface;  ///< set for TerrainModelKind::Surface
+  std::shared_ptr<const PaperTerrainModel> paper;      ///< set for TerrainModelKind::Paper
+  double build_s = 0.0;
+  const TerrainModel& model() const;
+};
+
+/// What happened to one scan of the session.
+struct ScanOutcome {
+  int scan_index = 0;
+  double t_s = 0.0;
+  bool used = false;                 ///< the method used this scan
+  double odometry_distance_m = 0.0;  ///< encoder distance since the last used scan, when it was considered
+  std::size_t num_points = 0;
+  std::size_t num_ground = 0;
+  std::size_t num_non_ground = 0;
+  /// Against the scan's true labels (simulator), when it has them.
+  std::optional<GroundScore> ground_score;
+  /// The ICP run (every used scan but the first, for tilam and icp-slam); accepted or not.
+  std::optional<RegistrationResult> registration;
+  bool merged = false;  ///< the scan joined the map (first scan, accepted ICP, or any scan for odometry)
+  Eigen::Isometry3d T_W_B_prior = Eigen::Isometry3d::Identity();  ///< the EKF pose when the scan was taken
+  Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();        ///< after the ICP correction
+  double ground_s = 0.0;                                          ///< ground separation (wall clock)
+  double registration_s = 0.0;                                    ///< map preparation and ICP
+  double map_s = 0.0;                                             ///< adding the scan to the map
+};
+
+/// The EKF work between two used scans (and after the last one).
+struct IntervalOutcome {
+  double t0_s = 0.0;
+  double t1_s = 0.0;
+  int terrain_scan_index = -1;  ///< the scan whose terrain model served, -1 for none
+  std::size_t steps = 0;        ///< IMU ticks
+  std::size_t terrain_applied = 0;
+  std::size_t terrain_gated = 0;
+  std::size_t terrain_not_covered = 0;
+  double ekf_s = 0.0;  ///< prediction and updates (wall clock)
+};
+
+/// The output of one run.
+struct PipelineResult {
+  PipelineSettings settings;             ///< as run (with the session's sensor sigmas when copied)
+  Trajectory trajectory;                 ///< EKF pose at every IMU tick, on the session clock
+  std::vector<double> position_sigma_m;  ///< sqrt(trace of the position covariance) at each pose
+  PointCloud map_W;                      ///< merged scans, deduplicated; label = ground split, line = scan index
+  std::vector<ScanOutcome> scans;
+  std::vector<IntervalOutcome> intervals;
+  std::vector<TerrainSnapshot> terrain_models;
+  double total_s = 0.0;  ///< wall clock of the whole run (everything above)
+};
+
+/// Runs `settings.method` over `session`. Needs the IMU and odometry logs and at least one scan. Errors:
+/// invalid settings, missing logs, a scan that cannot be processed (its index named), cancellation.
+/// `progress` is called per IMU second and per scan.
+Result<PipelineResult> runPipeline(const Session& session, const PipelineSettings& settings,
+                                   const ProgressCallback& progress = {});
+
+/// The covariance, in EKF state coordinates of T_W_B (x y z yaw pitch roll), of a registration of a scan in the
+/// laser frame L against a map in W: the registration's covariance (final_cost / (num_inliers - 6)) *
+/// information^-1 in its right-perturbation tangent, mapped through T_W_B = T_W_L T_B_L^-1. Empty when the
+/// information is singular or there are fewer than 7 inliers.
+std::optional<Matrix6d> stateCovarianceFromRegistration(const RegistrationResult& registration,
+                                                        const Eigen::Isometry3d& T_B_L);
+
+}  // namespace tilam

@@ -1,0 +1,233 @@
+#include "tilam/core/localization/ekf.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace tilam {
+namespace {
+
+Status requireNonNegative(const char* name, double value) {
+  if (!std::isfinite(value) || value < 0.0)
+    return Error(std::string(name) + " must be finite and >= 0, is " + std::to_string(value));
+  return Status::ok();
+}
+
+Status requirePositive(const char* name, double value) {
+  if (!std::isfinite(value) || !(value > 0.0))
+    return Error(std::string(name) + " must be finite and > 0, is " + std::to_string(value));
+  return Status::ok();
+}
+
+template <class State>
+EulerZYX eulerOf(const State& s) {
+  return {s[kStateYaw], s[kStatePitch], s[kStateRoll]};
+}
+
+template <class State>
+void wrapAngles(State& s) {
+  s[kStateYaw] = wrapAngle(s[kStateYaw]);
+  s[kStateRoll] = wrapAngle(s[kStateRoll]);
+  // Pitch stays in (-pi/2, pi/2) for a ground robot; wrapping it alone would not be a valid Euler triple.
+}
+
+template <class Matrix>
+bool isSpd(const Matrix& P) {
+  if (!P.allFinite() || !P.isApprox(P.transpose(), 1e-9)) return false;
+  return Eigen::LLT<Matrix>(P).info() == Eigen::Success;
+}
+
+}  // namespace
+
+Eigen::Isometry3d poseFromState(const Vector6d& s) { return makeTransform(s.head<3>(), eulerOf(s)); }
+
+Vector6d stateFromPose(const Eigen::Isometry3d& T_W_B) {
+  const EulerZYX e = eulerFromRotation(T_W_B.linear());
+  Vector6d s;
+  s << T_W_B.translation(), e.yaw_rad, e.pitch_rad, e.roll_rad;
+  return s;
+}
+
+Status EkfSettings::validate() const {
+  TILAM_RETURN_IF_ERROR(requireNonNegative("speed_noise_m_s", speed_noise_m_s));
+  TILAM_RETURN_IF_ERROR(requireNonNegative("slip_fraction", slip_fraction));
+  TILAM_RETURN_IF_ERROR(requirePositive("slip_correlation_time_s", slip_correlation_time_s));
+  TILAM_RETURN_IF_ERROR(requireNonNegative("lateral_speed_fraction", lateral_speed_fraction));
+  TILAM_RETURN_IF_ERROR(requireNonNegative("rate_noise_rad_s", rate_noise_rad_s));
+  TILAM_RETURN_IF_ERROR(requirePositive("rate_bias_rad_s", rate_bias_rad_s));
+  TILAM_RETURN_IF_ERROR(requireNonNegative("rate_bias_walk_rad_s_sqrt_s", rate_bias_walk_rad_s_sqrt_s));
+  TILAM_RETURN_IF_ERROR(requirePositive("attitude_noise_rad", attitude_noise_rad));
+  TILAM_RETURN_IF_ERROR(requirePositive("terrain_min_angle_sigma_rad", terrain_min_angle_sigma_rad));
+  TILAM_RETURN_IF_ERROR(requirePositive("terrain_min_height_sigma_m", terrain_min_height_sigma_m));
+  TILAM_RETURN_IF_ERROR(requireNonNegative("terrain_update_spacing_m", terrain_update_spacing_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("terrain_gate_chi2", terrain_gate_chi2));
+  TILAM_RETURN_IF_ERROR(requirePositive("icp_min_translation_sigma_m", icp_min_translation_sigma_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("icp_min_rotation_sigma_rad", icp_min_rotation_sigma_rad));
+  return Status::ok();
+}
+
+PoseEkf::PoseEkf(const Vector6d& s0, const Matrix6d& P0, const EkfSettings& settings) : settings_(settings) {
+  if (const Status status = settings.validate(); !status) throw std::invalid_argument("PoseEkf: " + status.message());
+  if (!s0.allFinite()) throw std::invalid_argument("PoseEkf: non-finite initial state");
+  if (!isSpd(P0)) throw std::invalid_argument("PoseEkf: initial covariance is not symmetric positive definite");
+  s_.setZero();
+  s_.head<6>() = s0;
+  P_.setZero();
+  P_.topLeftCorner<6, 6>() = P0;
+  P_.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * settings.rate_bias_rad_s * settings.rate_bias_rad_s;
+  wrapAngles(s_);
+}
+
+// Eq. 10. Position: the first column of R(yaw, pitch, roll) = (c_yaw c_pitch, s_yaw c_pitch, -s_pitch) times v
+// (lateral and vertical body speeds are zero). Angles: E(pitch, roll) (w - b) (rotation.h). Biases: constant.
+EkfState PoseEkf::predictState(const EkfState& s, double v, const Eigen::Vector3d& w_measured, double dt) {
+  const double cy = std::cos(s[kStateYaw]), sy = std::sin(s[kStateYaw]);
+  const double cp = std::cos(s[kStatePitch]), sp = std::sin(s[kStatePitch]);
+  const Eigen::Vector3d w = w_measured - s.segment<3>(kStateBiasX);
+  EkfState out = s;
+  out.head<3>() += dt * v * Eigen::Vector3d(cy * cp, sy * cp, -sp);
+  out.segment<3>(kStateYaw) += dt * eulerRatesFromBodyRates(eulerOf(s)) * w;
+  wrapAngles(out);
+  return out;
+}
+
+EkfCovariance PoseEkf::predictJacobian(const EkfState& s, double v, const Eigen::Vector3d& w_measured, double dt) {
+  const double cy = std::cos(s[kStateYaw]), sy = std::sin(s[kStateYaw]);
+  const double cp = std::cos(s[kStatePitch]), sp = std::sin(s[kStatePitch]);
+  const double cr = std::cos(s[kStateRoll]), sr = std::sin(s[kStateRoll]);
+  const double tp = sp / cp;
+  const Eigen::Vector3d w = w_measured - s.segment<3>(kStateBiasX);
+  EkfCovariance F = EkfCovariance::Identity();
+  F.block<3, 3>(kStateYaw, kStateBiasX) = -dt * eulerRatesFromBodyRates(eulerOf(s));
+  // d position / d (yaw, pitch); roll does not move the x axis of B.
+  F.block<3, 1>(0, kStateYaw) += dt * v * Eigen::Vector3d(-sy * cp, cy * cp, 0.0);
+  F.block<3, 1>(0, kStatePitch) += dt * v * Eigen::Vector3d(-cy * sp, -sy * sp, -cp);
+  // d (E w) / d (pitch, roll) with yaw_dot = (sr wy + cr wz) / cp, pitch_dot = cr wy - sr wz,
+  // roll_dot = wx + (sr wy + cr wz) tp.
+  const double a = sr * w.y() + cr * w.z();  // d a / d roll = b
+  const double b = cr * w.y() - sr * w.z();
+  F(kStateYaw, kStatePitch) += dt * a * sp / (cp * cp);
+  F(kStateYaw, kStateRoll) += dt * b / cp;
+  F(kStatePitch, kStateRoll) += dt * (-a);
+  F(kStateRoll, kStatePitch) += dt * a / (cp * cp);
+  F(kStateRoll, kStateRoll) += dt * b * tp;
+  return F;
+}
+
+EkfCovariance PoseEkf::processNoise(const EkfState& s, double v, double dt) const {
+  const EkfSettings& c = settings_;
+  const Eigen::Matrix3d R = rotationFromEuler(eulerOf(s));
+  // Body-frame position noise over dt: white speed noise, slip as a random walk of the position
+  // (variance 2 slip^2 tau v^2 dt), sideways and vertical slip.
+  const double speed = std::abs(v);
+  const double forward = c.speed_noise_m_s * c.speed_noise_m_s * dt * dt * (speed > 0.0 ? 1.0 : 0.0) +
+                         2.0 * c.slip_fraction * c.slip_fraction * c.slip_correlation_time_s * speed * speed * dt;
+  const double side = std::pow(c.lateral_speed_fraction * speed * dt, 2);
+  const Eigen::Matrix3d Q_B = Eigen::Vector3d(forward, side, side).asDiagonal();
+  const Eigen::Matrix3d E = eulerRatesFromBodyRates(eulerOf(s));
+  const double rate_var = c.rate_noise_rad_s * c.rate_noise_rad_s * dt * dt;
+  EkfCovariance Q = EkfCovariance::Zero();
+  Q.topLeftCorner<3, 3>() = R * Q_B * R.transpose();
+  Q.block<3, 3>(kStateYaw, kStateYaw) = rate_var * E * E.transpose();
+  Q.bottomRightCorner<3, 3>() =
+      Eigen::Matrix3d::Identity() * c.rate_bias_walk_rad_s_sqrt_s * c.rate_bias_walk_rad_s_sqrt_s * dt;
+  return Q;
+}
+
+void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
+  if (!(dt >= 0.0) || !std::isfinite(v) || !w.allFinite())
+    throw std::invalid_argument("PoseEkf::predict: dt must be >= 0 and the inputs finite");
+  if (dt == 0.0) return;
+  const EkfCovariance F = predictJacobian(s_, v, w, dt);
+  const EkfCovariance Q = processNoise(s_, v, dt);
+  s_ = predictState(s_, v, w, dt);
+  P_ = F * P_ * F.transpose() + Q;
+  P_ = 0.5 * (P_ + P_.transpose());
+}
+
+double PoseEkf::mahalanobis(const Eigen::VectorXd& y, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) const {
+  const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
+  return y.dot(S.ldlt().solve(y));
+}
+
+double PoseEkf::update(const Eigen::VectorXd& y, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) {
+  const Eigen::MatrixXd S = H * P_ * H.transpose() + R;
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(S);
+  const Eigen::MatrixXd K = ldlt.solve(H * P_).transpose();  // P H^T S^-1 (S, P symmetric)
+  const double d2 = y.dot(ldlt.solve(y));
+  s_ += K * y;
+  wrapAngles(s_);
+  // Joseph form: (I - K H) P (I - K H)^T + K R K^T stays symmetric positive definite.
+  const EkfCovariance I_KH = EkfCovariance::Identity() - K * H;
+  P_ = I_KH * P_ * I_KH.transpose() + K * R * K.transpose();
+  P_ = 0.5 * (P_ + P_.transpose());
+  return d2;
+}
+
+double PoseEkf::updateAttitude(const EulerZYX& m) {
+  Eigen::VectorXd y(3);
+  y << wrapAngle(m.yaw_rad - s_[kStateYaw]), wrapAngle(m.pitch_rad - s_[kStatePitch]),
+      wrapAngle(m.roll_rad - s_[kStateRoll]);
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, kEkfStateSize);
+  H(0, kStateYaw) = H(1, kStatePitch) = H(2, kStateRoll) = 1.0;
+  const Eigen::MatrixXd R =
+      Eigen::MatrixXd::Identity(3, 3) * (settings_.attitude_noise_rad * settings_.attitude_noise_rad);
+  return update(y, H, R);
+}
+
+std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfState& s,
+                                                                     const TerrainModel& model) const {
+  const std::optional<TerrainPrediction> p = model.predict(s.head<3>(), s[kStateYaw]);
+  if (!p) return std::nullopt;
+  // Rows of the prediction: yaw, pitch, roll, z; columns of its Jacobian: x, y, z, yaw.
+  const int state_of_row[4] = {kStateYaw, kStatePitch, kStateRoll, kStateZ};
+  const double predicted[4] = {p->attitude.yaw_rad, p->attitude.pitch_rad, p->attitude.roll_rad, p->z_m};
+  const bool present[4] = {p->has_yaw, true, true, p->has_height};
+  const int state_of_column[4] = {kStateX, kStateY, kStateZ, kStateYaw};
+  int rows = 0;
+  for (bool b : present) rows += b ? 1 : 0;
+  TerrainConstraint c;
+  c.residual = Eigen::VectorXd::Zero(rows);
+  c.jacobian = Eigen::MatrixXd::Zero(rows, kEkfStateSize);
+  c.noise = Eigen::MatrixXd::Zero(rows, rows);
+  int row = 0;
+  for (int q = 0; q < 4; ++q) {
+    if (!present[q]) continue;
+    const double value = s[state_of_row[q]] - predicted[q];
+    c.residual[row] = q == 3 ? value : wrapAngle(value);
+    c.jacobian(row, state_of_row[q]) = 1.0;
+    for (int k = 0; k < 4; ++k) c.jacobian(row, state_of_column[k]) -= p->jacobian(q, k);
+    const double floor = q == 3 ? settings_.terrain_min_height_sigma_m : settings_.terrain_min_angle_sigma_rad;
+    c.noise(row, row) = p->sigma[q] * p->sigma[q] + floor * floor;
+    ++row;
+  }
+  return c;
+}
+
+TerrainUpdateOutcome PoseEkf::updateTerrain(const TerrainModel& model) {
+  const Eigen::Vector2d xy = s_.head<2>();
+  if (last_terrain_xy_ && (xy - *last_terrain_xy_).norm() < settings_.terrain_update_spacing_m)
+    return TerrainUpdateOutcome::NotDue;
+  const std::optional<TerrainConstraint> c = terrainConstraint(s_, model);
+  if (!c) return TerrainUpdateOutcome::NotCovered;
+  const Eigen::VectorXd y = -c->residual;  // the measurement is 0
+  if (mahalanobis(y, c->jacobian, c->noise) > settings_.terrain_gate_chi2) return TerrainUpdateOutcome::Gated;
+  update(y, c->jacobian, c->noise);
+  last_terrain_xy_ = xy;
+  return TerrainUpdateOutcome::Applied;
+}
+
+double PoseEkf::updatePose(const Eigen::Isometry3d& T_W_B, const Matrix6d& covariance) {
+  if (!covariance.allFinite()) throw std::invalid_argument("PoseEkf::updatePose: non-finite covariance");
+  const Vector6d m = stateFromPose(T_W_B);
+  Eigen::VectorXd y = m - s_.head<6>();
+  for (int i = kStateYaw; i <= kStateRoll; ++i) y[i] = wrapAngle(y[i]);
+  Matrix6d R = 0.5 * (covariance + covariance.transpose());
+  const double t2 = settings_.icp_min_translation_sigma_m * settings_.icp_min_translation_sigma_m;
+  const double r2 = settings_.icp_min_rotation_sigma_rad * settings_.icp_min_rotation_sigma_rad;
+  for (int i = 0; i < 3; ++i) R(i, i) += t2;
+  for (int i = 3; i < 6; ++i) R(i, i) += r2;
+  return update(y, Eigen::MatrixXd::Identity(6, kEkfStateSize), R);
+}
+
+}  // namespace tilam

@@ -1,0 +1,433 @@
+#include "tilam/core/pipeline/pipeline.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "tilam/core/registration/voxel_grid.h"
+
+namespace tilam {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d S;
+  S << 0.0, -v.z(), v.y(), v.z(), 0.0, -v.x(), -v.y(), v.x(), 0.0;
+  return S;
+}
+
+// The encoder speed at t: linear between samples, 0 outside the log.
+class SpeedLog {
+ public:
+  explicit SpeedLog(const std::vector<OdometrySample>& samples) : samples_(samples) {}
+  double at(double t) const {
+    if (samples_.empty() || t < samples_.front().t_s || t > samples_.back().t_s) return 0.0;
+    auto it = std::lower_bound(samples_.begin(), samples_.end(), t,
+                               [](const OdometrySample& s, double value) { return s.t_s < value; });
+    if (it == samples_.begin()) return it->speed_m_s;
+    const OdometrySample& b = *it;
+    const OdometrySample& a = *std::prev(it);
+    const double span = b.t_s - a.t_s;
+    const double u = span > 0.0 ? (t - a.t_s) / span : 1.0;
+    return a.speed_m_s + u * (b.speed_m_s - a.speed_m_s);
+  }
+
+ private:
+  const std::vector<OdometrySample>& samples_;
+};
+
+PointCloud selectLabel(const PointCloud& cloud, const std::vector<PointLabel>& labels, PointLabel wanted) {
+  PointCloud out;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (labels[i] != wanted) continue;
+    out.points.push_back(cloud.points[i]);
+    if (cloud.hasIntensity()) out.intensity.push_back(cloud.intensity[i]);
+  }
+  return out;
+}
+
+// Appends `scan_W` (with its ground split and scan index) to `map`.
+void appendToMap(PointCloud& map, const PointCloud& scan_W, const std::vector<PointLabel>& labels, int scan_index) {
+  const bool intensity = scan_W.hasIntensity() && (map.empty() || map.hasIntensity());
+  for (std::size_t i = 0; i < scan_W.size(); ++i) {
+    map.points.push_back(scan_W.points[i]);
+    if (intensity) map.intensity.push_back(scan_W.intensity[i]);
+    map.line.push_back(scan_index);
+    map.label.push_back(labels[i]);
+  }
+  if (!intensity) map.intensity.clear();
+}
+
+// Voxel deduplication of each class on its own, so that labels survive.
+PointCloud deduplicate(const PointCloud& map, double voxel_m) {
+  PointCloud out;
+  for (PointLabel label : {PointLabel::Ground, PointLabel::NonGround}) {
+    PointCloud part;
+    for (std::size_t i = 0; i < map.size(); ++i) {
+      if (map.label[i] != label) continue;
+      part.points.push_back(map.points[i]);
+      if (map.hasIntensity()) part.intensity.push_back(map.intensity[i]);
+      part.line.push_back(map.line[i]);
+      part.label.push_back(label);
+    }
+    if (part.empty()) continue;
+    const PointCloud reduced = voxelDownsample(part, voxel_m);
+    out.points.insert(out.points.end(), reduced.points.begin(), reduced.points.end());
+    out.intensity.insert(out.intensity.end(), reduced.intensity.begin(), reduced.intensity.end());
+    out.line.insert(out.line.end(), reduced.line.begin(), reduced.line.end());
+    out.label.insert(out.label.end(), reduced.label.begin(), reduced.label.end());
+  }
+  return out;
+}
+
+Status requirePositive(const char* name, double value) {
+  if (!std::isfinite(value) || !(value > 0.0))
+    return Error(std::string(name) + " must be finite and > 0, is " + std::to_string(value));
+  return Status::ok();
+}
+
+}  // namespace
+
+const char* toString(LocalizationMethod method) {
+  switch (method) {
+    case LocalizationMethod::Tilam:
+      return "tilam";
+    case LocalizationMethod::IcpSlam:
+      return "icp-slam";
+    case LocalizationMethod::Odometry:
+      return "odometry";
+  }
+  return "?";
+}
+
+const char* toString(TerrainModelKind kind) { return kind == TerrainModelKind::Surface ? "surface" : "paper"; }
+
+Status fromString(std::string_view text, LocalizationMethod& out) {
+  for (LocalizationMethod m : {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry}) {
+    if (text == toString(m)) {
+      out = m;
+      return Status::ok();
+    }
+  }
+  return Error("unknown method '" + std::string(text) + "'; valid methods: tilam, icp-slam, odometry");
+}
+
+Status fromString(std::string_view text, TerrainModelKind& out) {
+  for (TerrainModelKind k : {TerrainModelKind::Surface, TerrainModelKind::Paper}) {
+    if (text == toString(k)) {
+      out = k;
+      return Status::ok();
+    }
+  }
+  return Error("unknown terrain model '" + std::string(text) + "'; valid models: surface, paper");
+}
+
+Status PipelineSettings::validate() const {
+  TILAM_RETURN_IF_ERROR(requirePositive("tilam_spacing_m", tilam_spacing_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("icp_slam_spacing_m", icp_slam_spacing_m));
+  if (!(scan_spacing_tolerance >= 0.0 && scan_spacing_tolerance < 1.0))
+    return Error("scan_spacing_tolerance must be in [0, 1), is " + std::to_string(scan_spacing_tolerance));
+  if (!initial_position_error_m.allFinite()) return Error("initial_position_error_m must be finite");
+  TILAM_RETURN_IF_ERROR(requirePositive("initial_position_sigma_m", initial_position_sigma_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("initial_attitude_sigma_rad", initial_attitude_sigma_rad));
+  TILAM_RETURN_IF_ERROR(requirePositive("map_voxel_m", map_voxel_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("terrain_radius_m", terrain_radius_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("terrain_voxel_m", terrain_voxel_m));
+  if (Status s = ground.validate(); !s) return s.error().withContext("ground");
+  if (Status s = surface.validate(); !s) return s.error().withContext("surface terrain");
+  if (Status s = paper.validate(); !s) return s.error().withContext("paper terrain");
+  if (Status s = ekf.validate(); !s) return s.error().withContext("ekf");
+  if (Status s = registration.validate(); !s) return s.error().withContext("registration");
+  return Status::ok();
+}
+
+const TerrainModel& TerrainSnapshot::model() const {
+  if (surface) return *surface;
+  if (paper) return *paper;
+  throw std::logic_error("TerrainSnapshot without a model");
+}
+
+std::optional<Matrix6d> stateCovarianceFromRegistration(const RegistrationResult& r, const Eigen::Isometry3d& T_B_L) {
+  if (r.num_inliers < 7) return std::nullopt;
+  const Eigen::FullPivLU<Matrix6d> lu(r.information);
+  if (!lu.isInvertible()) return std::nullopt;
+  const double scale = r.final_cost / static_cast<double>(r.num_inliers - 6);
+  const Matrix6d cov_delta = scale * lu.inverse();
+
+  // T_W_B = T_W_L Exp(delta) T_L_B with delta = (omega, v) about L's axes: the base origin moves by
+  // R_W_L (v + omega x t_L_B), the base turns by R_B_L omega about its own axes, which changes the Euler angles
+  // by E R_B_L omega (rotation.h).
+  const Eigen::Isometry3d T_W_L = r.T_target_source;
+  const Eigen::Isometry3d T_W_B = T_W_L * T_B_L.inverse();
+  const Eigen::Vector3d t_L_B = T_B_L.inverse().translation();
+  const Eigen::Matrix3d R_W_L = T_W_L.linear();
+  const EulerZYX e = eulerFromRotation(T_W_B.linear());
+  Matrix6d J = Matrix6d::Zero();
+  J.block<3, 3>(0, 0) = -R_W_L * skew(t_L_B);
+  J.block<3, 3>(0, 3) = R_W_L;
+  J.block<3, 3>(3, 0) = eulerRatesFromBodyRates(e) * T_B_L.linear();
+  Matrix6d cov = J * cov_delta * J.transpose();
+  cov = 0.5 * (cov + cov.transpose());
+  if (!cov.allFinite()) return std::nullopt;
+  return cov;
+}
+
+Result<PipelineResult> runPipeline(const Session& session, const PipelineSettings& settings_in,
+                                   const ProgressCallback& progress) {
+  const auto run_start = Clock::now();
+  PipelineSettings settings = settings_in;
+  if (settings.ekf_noise_from_session) {
+    const SessionManifest& m = session.manifest;
+    // Noise-free sensors (a simulation with noise_scale 0) still need positive sigmas for the filter.
+    constexpr double kSmallestSigma = 1e-6;
+    settings.ekf.attitude_noise_rad = std::max(m.imu.attitude_noise_rad, kSmallestSigma);
+    settings.ekf.rate_noise_rad_s = m.imu.rate_noise_rad_s;
+    settings.ekf.rate_bias_rad_s = std::max(m.imu.rate_bias_rad_s, kSmallestSigma);
+    settings.ekf.speed_noise_m_s = m.odometry.speed_noise_m_s;
+    settings.ekf.slip_fraction = m.odometry.slip_fraction;
+  }
+  if (Status s = settings.validate(); !s) return s.error().withContext("pipeline settings");
+  if (session.imu.size() < 2) return Error("the session has no IMU log (needs at least 2 samples)");
+  if (session.odometry.empty()) return Error("the session has no odometry log");
+  if (session.scans.empty()) return Error("the session has no scans");
+  if (session.scans.size() != session.manifest.scans.size())
+    return Error("the session's scans and its manifest disagree");
+
+  const LocalizationMethod method = settings.method;
+  const bool uses_icp = method != LocalizationMethod::Odometry;
+  const bool uses_terrain = method == LocalizationMethod::Tilam && settings.terrain_update;
+  const double spacing = method == LocalizationMethod::Tilam ? settings.tilam_spacing_m : settings.icp_slam_spacing_m;
+  const double min_spacing = (1.0 - settings.scan_spacing_tolerance) * spacing;
+  const Eigen::Isometry3d T_B_L = session.manifest.robot.T_B_L;
+  const SpeedLog speed(session.odometry);
+
+  PipelineResult result;
+  result.settings = settings;
+
+  // Initial state: the origin of W, the IMU's first attitude, plus the injected error.
+  const ImuSample& first = session.imu.front();
+  Vector6d s0;
+  s0 << settings.initial_position_error_m, first.attitude.yaw_rad, first.attitude.pitch_rad, first.attitude.roll_rad;
+  Matrix6d P0 = Matrix6d::Zero();
+  for (int i = 0; i < 3; ++i) {
+    const double sigma = std::max(settings.initial_position_sigma_m, std::abs(settings.initial_position_error_m[i]));
+    P0(i, i) = sigma * sigma;
+  }
+  for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
+  PoseEkf ekf(s0, P0, settings.ekf);
+  Vector6d start_state = s0;
+  start_state.head<3>().setZero();
+  const Eigen::Isometry3d T_W_B_start = poseFromState(start_state);
+
+  // Scans in time order.
+  std::vector<std::size_t> scan_order(session.scans.size());
+  for (std::size_t i = 0; i < scan_order.size(); ++i) scan_order[i] = i;
+  std::stable_sort(scan_order.begin(), scan_order.end(), [&](std::size_t a, std::size_t b) {
+    return session.manifest.scans[a].t_s < session.manifest.scans[b].t_s;
+  });
+
+  PointCloud map_W;             // every merged point, before deduplication
+  PointCloud map_non_ground_W;  // the ICP target
+  std::optional<RegistrationTarget> target;
+  const TerrainModel* terrain = nullptr;
+  double distance_since_scan_m = 0.0;
+  bool any_scan_used = false;
+  std::size_t next_scan = 0;
+
+  IntervalOutcome interval;
+  interval.t0_s = first.t_s;
+  double interval_ekf_s = 0.0;
+
+  auto processScan = [&](std::size_t index) -> Status {
+    const Scan& scan = session.scans[index];
+    ScanOutcome out;
+    out.scan_index = session.manifest.scans[index].index;
+    out.t_s = session.manifest.scans[index].t_s;
+    out.num_points = scan.cloud_L.size();
+    out.odometry_distance_m = distance_since_scan_m;
+    out.used = !any_scan_used || distance_since_scan_m >= min_spacing;
+    if (!out.used) {
+      result.scans.push_back(std::move(out));
+      return Status::ok();
+    }
+    const std::string where = "scan " + std::to_string(out.scan_index);
+    const bool first_scan = !any_scan_used;
+    any_scan_used = true;
+    distance_since_scan_m = 0.0;
+    // The first scan defines W: it stands at the start pose, whatever error the EKF's state was given.
+    out.T_W_B_prior = first_scan ? T_W_B_start : ekf.pose();
+
+    // Ground separation in W at the EKF pose (eq. 4-5 need z up).
+    auto t0 = Clock::now();
+    const Eigen::Isometry3d T_W_L_prior = out.T_W_B_prior * T_B_L;
+    const PointCloud prior_W = transformed(scan.cloud_L, T_W_L_prior);
+    Result<std::vector<PointLabel>> labels =
+        classifyGround(prior_W, T_W_L_prior.translation(), out.T_W_B_prior.translation(), settings.ground);
+    if (!labels) return labels.error().withContext(where + ": ground separation");
+    out.ground_s = secondsSince(t0);
+    for (PointLabel l : *labels) (l == PointLabel::Ground ? out.num_ground : out.num_non_ground) += 1;
+    if (scan.cloud_L.hasLabel()) out.ground_score = scoreGround(*labels, scan.cloud_L.label);
+
+    // ICP of the non-ground points against the map, from the EKF pose.
+    Eigen::Isometry3d T_W_B = out.T_W_B_prior;
+    if (first_scan || !uses_icp) {
+      out.merged = true;
+    } else {
+      t0 = Clock::now();
+      const PointCloud source_L = selectLabel(scan.cloud_L, *labels, PointLabel::NonGround);
+      if (!target) {
+        Result<RegistrationTarget> prepared = RegistrationTarget::prepare(map_non_ground_W, settings.registration);
+        if (!prepared) return prepared.error().withContext(where + ": map");
+        target = std::move(prepared).value();
+      }
+      Result<RegistrationResult> reg = registerClouds(*target, source_L, T_W_L_prior, settings.registration);
+      out.registration_s = secondsSince(t0);
+      if (!reg) return reg.error().withContext(where + ": registration");
+      out.registration = *reg;
+      if (reg->accepted) {
+        const std::optional<Matrix6d> cov = stateCovarianceFromRegistration(*reg, T_B_L);
+        if (cov) {
+          ekf.updatePose(reg->T_target_source * T_B_L.inverse(), *cov);
+          T_W_B = ekf.pose();
+          out.merged = true;
+        } else {
+          out.registration->accepted = false;
+          out.registration->rejection_reason = "singular information matrix";
+        }
+      }
+    }
+    out.T_W_B = T_W_B;
+
+    if (out.merged) {
+      t0 = Clock::now();
+      const PointCloud scan_W = transformed(scan.cloud_L, T_W_B * T_B_L);
+      appendToMap(map_W, scan_W, *labels, out.scan_index);
+      const PointCloud non_ground = selectLabel(scan_W, *labels, PointLabel::NonGround);
+      map_non_ground_W.points.insert(map_non_ground_W.points.end(), non_ground.points.begin(), non_ground.points.end());
+      target.reset();
+      out.map_s = secondsSince(t0);
+    }
+
+    // The next interval's terrain model: this scan's ground points at the corrected pose.
+    if (uses_terrain) {
+      t0 = Clock::now();
+      PointCloud near_W;
+      const Eigen::Vector2d centre = T_W_B.translation().head<2>();
+      for (const Eigen::Vector3d& p :
+           selectLabel(transformed(scan.cloud_L, T_W_B * T_B_L), *labels, PointLabel::Ground).points)
+        if ((p.head<2>() - centre).norm() <= settings.terrain_radius_m) near_W.points.push_back(p);
+      const PointCloud ground_W = near_W.empty() ? near_W : voxelDownsample(near_W, settings.terrain_voxel_m);
+      TerrainSnapshot snapshot;
+      snapshot.scan_index = out.scan_index;
+      if (settings.terrain == TerrainModelKind::Surface) {
+        Result<SurfaceTerrainModel> model =
+            SurfaceTerrainModel::build(ground_W, session.manifest.robot, settings.surface);
+        if (!model) return model.error().withContext(where + ": terrain model");
+        snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(model).value());
+      } else {
+        Result<PaperTerrainModel> model =
+            PaperTerrainModel::build(ground_W, session.manifest.planned_path_W, session.manifest.robot, settings.paper);
+        if (!model) return model.error().withContext(where + ": paper terrain model");
+        snapshot.paper = std::make_shared<const PaperTerrainModel>(std::move(model).value());
+      }
+      snapshot.build_s = secondsSince(t0);
+      result.terrain_models.push_back(std::move(snapshot));
+      terrain = &result.terrain_models.back().model();
+      ekf.resetTerrainSpacing();
+    }
+    result.scans.push_back(std::move(out));
+    return Status::ok();
+  };
+
+  auto closeInterval = [&](double t_s) {
+    interval.t1_s = t_s;
+    interval.ekf_s = interval_ekf_s;
+    result.intervals.push_back(interval);
+    interval = IntervalOutcome();
+    interval.t0_s = t_s;
+    interval_ekf_s = 0.0;
+  };
+
+  auto processScansUpTo = [&](double t_s) -> Status {
+    while (next_scan < scan_order.size() && session.manifest.scans[scan_order[next_scan]].t_s <= t_s + 1e-9) {
+      const std::size_t index = scan_order[next_scan++];
+      const bool had_scan = any_scan_used;
+      TILAM_RETURN_IF_ERROR(processScan(index));
+      if (result.scans.back().used) {
+        if (had_scan) closeInterval(session.manifest.scans[index].t_s);
+        interval.terrain_scan_index = uses_terrain ? result.scans.back().scan_index : -1;
+      }
+      if (!reportProgress(progress, t_s / std::max(session.imu.back().t_s, 1e-9),
+                          "scan " + std::to_string(result.scans.back().scan_index)))
+        return Error("processing cancelled at scan " + std::to_string(result.scans.back().scan_index));
+    }
+    return Status::ok();
+  };
+
+  auto record = [&](double t_s) {
+    result.trajectory.push_back({t_s, ekf.pose()});
+    result.position_sigma_m.push_back(std::sqrt(ekf.covariance().topLeftCorner<3, 3>().trace()));
+  };
+
+  TILAM_RETURN_IF_ERROR(processScansUpTo(first.t_s));
+  record(first.t_s);
+  double next_report_s = first.t_s + 1.0;
+  for (std::size_t k = 1; k < session.imu.size(); ++k) {
+    const ImuSample& sample = session.imu[k];
+    const double t_prev = session.imu[k - 1].t_s;
+    const double dt = sample.t_s - t_prev;
+    if (!(dt > 0.0)) return Error("imu.csv: sample " + std::to_string(k) + " is not later than the one before");
+    const auto t0 = Clock::now();
+    // Eq. 10 with the mean speed over the interval and the IMU's mean body rate over it.
+    const double v = 0.5 * (speed.at(t_prev) + speed.at(sample.t_s));
+    ekf.predict(v, sample.rate_B_rad_s, dt);
+    distance_since_scan_m += std::abs(v) * dt;
+    ekf.updateAttitude(sample.attitude);
+    if (uses_terrain && terrain) {
+      switch (ekf.updateTerrain(*terrain)) {
+        case TerrainUpdateOutcome::Applied:
+          ++interval.terrain_applied;
+          break;
+        case TerrainUpdateOutcome::Gated:
+          ++interval.terrain_gated;
+          break;
+        case TerrainUpdateOutcome::NotCovered:
+          ++interval.terrain_not_covered;
+          break;
+        case TerrainUpdateOutcome::NotDue:
+          break;
+      }
+    }
+    ++interval.steps;
+    interval_ekf_s += secondsSince(t0);
+    TILAM_RETURN_IF_ERROR(processScansUpTo(sample.t_s));
+    record(sample.t_s);
+    if (sample.t_s >= next_report_s) {
+      next_report_s += 1.0;
+      if (!reportProgress(progress, sample.t_s / std::max(session.imu.back().t_s, 1e-9), "localization"))
+        return Error("processing cancelled at t = " + std::to_string(sample.t_s) + " s");
+    }
+  }
+  // Scans after the last IMU sample cannot be localized; they are listed as unused.
+  while (next_scan < scan_order.size()) {
+    ScanOutcome out;
+    const std::size_t index = scan_order[next_scan++];
+    out.scan_index = session.manifest.scans[index].index;
+    out.t_s = session.manifest.scans[index].t_s;
+    out.num_points = session.scans[index].cloud_L.size();
+    result.scans.push_back(std::move(out));
+  }
+  closeInterval(session.imu.back().t_s);
+
+  result.map_W = deduplicate(map_W, settings.map_voxel_m);
+  result.total_s = secondsSince(run_start);
+  return result;
+}
+
+}  // namespace tilam

@@ -1,0 +1,388 @@
+// The pose EKF against its oracles: finite differences for every Jacobian, the closed-form Kalman filter on a
+// linear-Gaussian case, and the invariants (symmetric positive definite covariance, wrapped angles).
+#include "tilam/core/localization/ekf.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
+
+#include "tilam/core/pipeline/pipeline.h"
+
+namespace tilam {
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+EkfState randomState(std::mt19937& rng) {
+  std::uniform_real_distribution<double> pos(-5.0, 5.0), yaw(-M_PI, M_PI), tilt(-0.4, 0.4), bias(-0.01, 0.01);
+  EkfState s;
+  s << pos(rng), pos(rng), pos(rng), yaw(rng), tilt(rng), tilt(rng), bias(rng), bias(rng), bias(rng);
+  return s;
+}
+
+bool isSymmetricPositiveDefinite(const EkfCovariance& P) {
+  return P.isApprox(P.transpose(), 1e-12) &&
+         Eigen::SelfAdjointEigenSolver<EkfCovariance>(P).eigenvalues().minCoeff() > 0.0;
+}
+
+// A smooth analytic terrain: z = a sin(x / L) cos(y / L) + tilt . (x, y), attitude of a point robot on it
+// (pitch along the heading, roll across it), with the exact derivatives.
+class AnalyticTerrain final : public TerrainModel {
+ public:
+  explicit AnalyticTerrain(bool predict_yaw = false) : predict_yaw_(predict_yaw) {}
+
+  std::optional<TerrainPrediction> predict(const Eigen::Vector3d& p, double yaw) const override {
+    if (std::abs(p.x()) > 50.0 || std::abs(p.y()) > 50.0) return std::nullopt;
+    TerrainPrediction out;
+    out.has_height = true;
+    out.has_yaw = predict_yaw_;
+    const double x = p.x(), y = p.y();
+    const double sx = std::sin(x / L), cx = std::cos(x / L), sy = std::sin(y / L), cy = std::cos(y / L);
+    const double hx = a * cx * cy / L + tx, hy = -a * sx * sy / L + ty;  // gradient
+    const double hxx = -a * sx * cy / (L * L), hxy = -a * cx * sy / (L * L), hyy = -a * sx * cy / (L * L);
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    // Directional slopes along and across the heading: g_f = grad . (c, s), g_l = grad . (-s, c).
+    const double gf = hx * c + hy * s, gl = -hx * s + hy * c;
+    out.attitude.pitch_rad = -std::atan(gf);
+    out.attitude.roll_rad = std::atan(gl);
+    out.attitude.yaw_rad = predict_yaw_ ? 0.1 * x : yaw;
+    out.z_m = a * sx * cy + tx * x + ty * y;
+    const double dpf = -1.0 / (1.0 + gf * gf), drl = 1.0 / (1.0 + gl * gl);
+    // Rows yaw, pitch, roll, z; columns x, y, z, yaw.
+    out.jacobian.setZero();
+    if (predict_yaw_) out.jacobian(0, 0) = 0.1;
+    out.jacobian(1, 0) = dpf * (hxx * c + hxy * s);
+    out.jacobian(1, 1) = dpf * (hxy * c + hyy * s);
+    out.jacobian(1, 3) = dpf * gl;  // d gf / d yaw = -hx s + hy c = gl
+    out.jacobian(2, 0) = drl * (-hxx * s + hxy * c);
+    out.jacobian(2, 1) = drl * (-hxy * s + hyy * c);
+    out.jacobian(2, 3) = drl * (-gf);  // d gl / d yaw = -hx c - hy s = -gf
+    out.jacobian(3, 0) = hx;
+    out.jacobian(3, 1) = hy;
+    out.sigma << 0.001, 0.002, 0.003, 0.01;
+    return out;
+  }
+  std::string_view kind() const override { return "analytic"; }
+
+ private:
+  static constexpr double a = 0.4, L = 2.0, tx = 0.15, ty = -0.05;
+  bool predict_yaw_;
+};
+
+// A terrain whose constraint is linear in the state: pitch = p0 + p1 x, roll = r0 + r1 y, z = z0 + z1 x + z2 y.
+class PlanarTerrain final : public TerrainModel {
+ public:
+  std::optional<TerrainPrediction> predict(const Eigen::Vector3d& p, double) const override {
+    TerrainPrediction out;
+    out.has_height = true;
+    out.attitude.pitch_rad = 0.01 + 0.02 * p.x();
+    out.attitude.roll_rad = -0.02 + 0.03 * p.y();
+    out.z_m = 0.1 + 0.2 * p.x() - 0.1 * p.y();
+    out.jacobian.setZero();
+    out.jacobian(1, 0) = 0.02;
+    out.jacobian(2, 1) = 0.03;
+    out.jacobian(3, 0) = 0.2;
+    out.jacobian(3, 1) = -0.1;
+    out.sigma << 0.0, 0.003, 0.003, 0.02;
+    return out;
+  }
+  std::string_view kind() const override { return "planar"; }
+};
+
+TEST(Ekf, PredictJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> speed(-0.5, 0.5), rate(-0.5, 0.5);
+  for (int trial = 0; trial < 200; ++trial) {
+    const EkfState s = randomState(rng);
+    const double v = speed(rng), dt = 0.1;
+    const Eigen::Vector3d w(rate(rng), rate(rng), rate(rng));
+    const EkfCovariance F = PoseEkf::predictJacobian(s, v, w, dt);
+    for (int j = 0; j < kEkfStateSize; ++j) {
+      const double h = 1e-6;
+      EkfState plus = s, minus = s;
+      plus[j] += h;
+      minus[j] -= h;
+      EkfState diff = PoseEkf::predictState(plus, v, w, dt) - PoseEkf::predictState(minus, v, w, dt);
+      for (int i = kStateYaw; i <= kStateRoll; ++i) diff[i] = wrapAngle(diff[i]);
+      const EkfState numeric = diff / (2.0 * h);
+      EXPECT_LT((F.col(j) - numeric).norm(), 1e-7) << "column " << j << " trial " << trial;
+    }
+  }
+}
+
+TEST(Ekf, PredictionIsTheBodyMotionOfEquationTen) {
+  // Oracle: the rotation as Eigen's AngleAxis product, moved along its x axis, and turned by the body rates.
+  std::mt19937 rng(2);
+  for (int trial = 0; trial < 50; ++trial) {
+    EkfState s = randomState(rng);
+    const Eigen::Vector3d bias = s.segment<3>(kStateBiasX);
+    const Eigen::Matrix3d R = (Eigen::AngleAxisd(s[kStateYaw], Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(s[kStatePitch], Eigen::Vector3d::UnitY()) *
+                               Eigen::AngleAxisd(s[kStateRoll], Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const double v = 0.1, dt = 1e-4;
+    const Eigen::Vector3d w(0.3, -0.2, 0.5);
+    const EkfState next = PoseEkf::predictState(s, v, w, dt);
+    EXPECT_LT((next.head<3>() - (s.head<3>() + dt * v * R.col(0))).norm(), 1e-15);
+    // After dt the attitude is R Exp((w - b) dt) to first order in dt; the biases do not change.
+    const Eigen::Vector3d true_rate = w - bias;
+    const Eigen::Matrix3d expected =
+        R * Eigen::AngleAxisd(true_rate.norm() * dt, true_rate.normalized()).toRotationMatrix();
+    const Eigen::Matrix3d got = poseFromState(next.head<6>()).linear();
+    EXPECT_LT((got - expected).norm(), 1e-6) << trial;
+    EXPECT_EQ(next.segment<3>(kStateBiasX), bias);
+  }
+}
+
+TEST(Ekf, TerrainConstraintJacobianMatchesFiniteDifferences) {
+  std::mt19937 rng(3);
+  const PoseEkf ekf(Vector6d::Zero(), Matrix6d::Identity(), EkfSettings{});
+  for (bool with_yaw : {false, true}) {
+    const AnalyticTerrain terrain(with_yaw);
+    for (int trial = 0; trial < 100; ++trial) {
+      const EkfState s = randomState(rng);
+      const auto c = ekf.terrainConstraint(s, terrain);
+      ASSERT_TRUE(c);
+      ASSERT_EQ(c->residual.size(), with_yaw ? 4 : 3);
+      for (int j = 0; j < kEkfStateSize; ++j) {
+        const double h = 1e-6;
+        EkfState plus = s, minus = s;
+        plus[j] += h;
+        minus[j] -= h;
+        const Eigen::VectorXd numeric =
+            (ekf.terrainConstraint(plus, terrain)->residual - ekf.terrainConstraint(minus, terrain)->residual) /
+            (2.0 * h);
+        EXPECT_LT((c->jacobian.col(j) - numeric).norm(), 1e-6) << "column " << j << " yaw " << with_yaw;
+      }
+    }
+  }
+}
+
+TEST(Ekf, AnalyticTerrainJacobianItselfMatchesFiniteDifferences) {
+  // The mock above is an oracle only if its own derivatives are right.
+  const AnalyticTerrain terrain(true);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<double> pos(-5.0, 5.0), yaw(-M_PI, M_PI);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector4d q(pos(rng), pos(rng), pos(rng), yaw(rng));
+    const TerrainPrediction p = *terrain.predict(q.head<3>(), q[3]);
+    auto values = [&](const Eigen::Vector4d& at) {
+      const TerrainPrediction r = *terrain.predict(at.head<3>(), at[3]);
+      return Eigen::Vector4d(r.attitude.yaw_rad, r.attitude.pitch_rad, r.attitude.roll_rad, r.z_m);
+    };
+    for (int j = 0; j < 4; ++j) {
+      Eigen::Vector4d plus = q, minus = q;
+      plus[j] += 1e-6;
+      minus[j] -= 1e-6;
+      EXPECT_LT((p.jacobian.col(j) - (values(plus) - values(minus)) / 2e-6).norm(), 1e-6);
+    }
+  }
+}
+
+// The closed-form Kalman filter: x+ = x + K (z - H x), P+ = (I - K H) P, K = P H^T (H P H^T + R)^-1.
+struct LinearKalman {
+  EkfState x;
+  EkfCovariance P;
+  void update(const Eigen::VectorXd& z, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) {
+    const Eigen::MatrixXd K = P * H.transpose() * (H * P * H.transpose() + R).inverse();
+    x = x + K * (z - H * x);
+    P = (EkfCovariance::Identity() - K * H) * P;
+  }
+};
+
+TEST(Ekf, LinearGaussianCaseEqualsTheClosedFormKalmanFilter) {
+  // Standing still (v = 0, w = 0) with gyro biases pinned at 0 (prior sigma 1e-9 rad/s, no walk): F = I to
+  // within 1e-10, and every measurement is linear in the state: attitude (H = selection), a planar terrain
+  // constraint, and poses. The EKF must reproduce the textbook recursion P = P + Q, then the updates.
+  EkfSettings settings;
+  settings.terrain_update_spacing_m = 0.0;
+  settings.terrain_gate_chi2 = 1e9;
+  settings.rate_bias_rad_s = 1e-9;
+  settings.rate_bias_walk_rad_s_sqrt_s = 0.0;
+  Vector6d s0;
+  s0 << 0.3, -0.2, 0.1, 0.05, 0.02, -0.01;
+  Matrix6d P0 = Matrix6d::Identity() * 0.04;
+  P0(0, 1) = P0(1, 0) = 0.01;
+  PoseEkf ekf(s0, P0, settings);
+  LinearKalman kf{ekf.state(), ekf.covariance()};
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  const PlanarTerrain terrain;
+  for (int step = 0; step < 40; ++step) {
+    const double dt = 0.1;
+    ekf.predict(0.0, Eigen::Vector3d::Zero(), dt);
+    kf.P += ekf.processNoise(kf.x, 0.0, dt);  // F = I; the same Q (it depends on the attitude only)
+
+    const EulerZYX m{0.05 + 0.003 * noise(rng), 0.02 + 0.003 * noise(rng), -0.01 + 0.003 * noise(rng)};
+    ekf.updateAttitude(m);
+    Eigen::MatrixXd H = Eigen::MatrixXd::Zero(3, kEkfStateSize);
+    H(0, kStateYaw) = H(1, kStatePitch) = H(2, kStateRoll) = 1.0;
+    kf.update(Eigen::Vector3d(m.yaw_rad, m.pitch_rad, m.roll_rad), H,
+              Eigen::MatrixXd::Identity(3, 3) * settings.attitude_noise_rad * settings.attitude_noise_rad);
+
+    ASSERT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::Applied);
+    // r(s) = (pitch - 0.01 - 0.02 x, roll + 0.02 - 0.03 y, z - 0.1 - 0.2 x + 0.1 y) = H s - b, measured 0.
+    Eigen::MatrixXd Ht = Eigen::MatrixXd::Zero(3, kEkfStateSize);
+    Ht(0, kStatePitch) = 1.0, Ht(0, kStateX) = -0.02;
+    Ht(1, kStateRoll) = 1.0, Ht(1, kStateY) = -0.03;
+    Ht(2, kStateZ) = 1.0, Ht(2, kStateX) = -0.2, Ht(2, kStateY) = 0.1;
+    const Eigen::Vector3d b(0.01, -0.02, 0.1);
+    const double ta = settings.terrain_min_angle_sigma_rad, th = settings.terrain_min_height_sigma_m;
+    const Eigen::Vector3d r2(0.003 * 0.003 + ta * ta, 0.003 * 0.003 + ta * ta, 0.02 * 0.02 + th * th);
+    kf.update(b, Ht, r2.asDiagonal().toDenseMatrix());
+
+    if (step % 10 == 9) {
+      Vector6d pose;
+      pose << 0.01 * noise(rng), 0.01 * noise(rng), 0.1, 0.05, 0.02, -0.01;
+      Matrix6d R = Matrix6d::Identity() * 1e-4;
+      ekf.updatePose(poseFromState(pose), R);
+      for (int i = 0; i < 3; ++i)
+        R(i, i) += settings.icp_min_translation_sigma_m * settings.icp_min_translation_sigma_m;
+      for (int i = 3; i < 6; ++i) R(i, i) += settings.icp_min_rotation_sigma_rad * settings.icp_min_rotation_sigma_rad;
+      kf.update(stateFromPose(poseFromState(pose)), Eigen::MatrixXd::Identity(6, kEkfStateSize), R);
+    }
+    ASSERT_LT((ekf.state() - kf.x).norm(), 1e-9) << "step " << step;
+    ASSERT_LT((ekf.covariance() - kf.P).norm(), 1e-9 * kf.P.norm()) << "step " << step;
+  }
+}
+
+TEST(Ekf, CovarianceStaysSymmetricPositiveDefiniteAndAnglesWrap) {
+  EkfSettings settings;
+  Vector6d s0;
+  s0 << 0.0, 0.0, 0.0, M_PI - 0.01, 0.1, -0.1;
+  PoseEkf ekf(s0, Matrix6d::Identity() * 1e-4, settings);
+  const AnalyticTerrain terrain;
+  std::mt19937 rng(6);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int k = 0; k < 2000; ++k) {
+    ekf.predict(0.1, Eigen::Vector3d(0.0, 0.0, 0.05 + 0.01 * noise(rng)), 0.1);
+    const EkfState& s = ekf.state();
+    ekf.updateAttitude({wrapAngle(s[kStateYaw] + 0.003 * noise(rng)), s[kStatePitch], s[kStateRoll]});
+    (void)ekf.updateTerrain(terrain);
+    ASSERT_TRUE(isSymmetricPositiveDefinite(ekf.covariance())) << k;
+    ASSERT_GT(ekf.state()[kStateYaw], -M_PI);
+    ASSERT_LE(ekf.state()[kStateYaw], M_PI);
+  }
+  // A yaw measurement across the +-pi seam pulls the short way.
+  PoseEkf seam((Vector6d() << 0, 0, 0, M_PI - 0.01, 0, 0).finished(), Matrix6d::Identity() * 1e-2, settings);
+  ASSERT_EQ(seam.state().size(), kEkfStateSize);
+  seam.updateAttitude({-M_PI + 0.01, 0.0, 0.0});
+  EXPECT_GT(std::abs(seam.state()[kStateYaw]), M_PI - 0.011);
+}
+
+TEST(Ekf, TerrainConstraintIsSpacedByTravelAndGated) {
+  EkfSettings settings;
+  settings.terrain_update_spacing_m = 0.05;
+  const AnalyticTerrain terrain;
+  // Start on the terrain: attitude and height as the model predicts them at the origin.
+  const TerrainPrediction start = *terrain.predict(Eigen::Vector3d::Zero(), 0.0);
+  Vector6d s0;
+  s0 << 0.0, 0.0, start.z_m, 0.0, start.attitude.pitch_rad, start.attitude.roll_rad;
+  PoseEkf ekf(s0, Matrix6d::Identity() * 1e-4, settings);
+  EXPECT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::Applied);
+  EXPECT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::NotDue);  // standing: the same place
+  ekf.predict(0.1, Eigen::Vector3d::Zero(), 0.6);                       // 6 cm
+  EXPECT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::Applied);
+  ekf.resetTerrainSpacing();
+  // A state whose attitude contradicts the model by 30 deg with a tight covariance is gated out.
+  Vector6d wrong = Vector6d::Zero();
+  wrong[kStatePitch] = 30.0 * kDeg;
+  PoseEkf tight(wrong, Matrix6d::Identity() * 1e-8, settings);
+  EXPECT_EQ(tight.updateTerrain(terrain), TerrainUpdateOutcome::Gated);
+  PoseEkf far((Vector6d() << 100, 0, 0, 0, 0, 0).finished(), Matrix6d::Identity(), settings);
+  EXPECT_EQ(far.updateTerrain(terrain), TerrainUpdateOutcome::NotCovered);
+}
+
+TEST(Ekf, TerrainConstraintRecoversAnInitialPositionError) {
+  // On curved terrain, a robot standing still with a 0.2 m initial error in x, y and z: the IMU attitude
+  // against the model pulls the state back while it drives.
+  EkfSettings settings;
+  settings.terrain_update_spacing_m = 0.0;
+  const AnalyticTerrain terrain;
+  const double x_true = 0.7, y_true = -0.4, yaw = 0.3;
+  const TerrainPrediction truth = *terrain.predict({x_true, y_true, 0.0}, yaw);
+  Vector6d s0;
+  s0 << x_true + 0.2, y_true + 0.2, truth.z_m + 0.2, yaw, truth.attitude.pitch_rad, truth.attitude.roll_rad;
+  PoseEkf ekf(s0, Matrix6d::Identity() * 0.04, settings);
+  for (int k = 0; k < 100; ++k) {
+    ekf.updateAttitude(truth.attitude);
+    ASSERT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::Applied) << k;
+  }
+  const Eigen::Vector3d error = ekf.state().head<3>() - Eigen::Vector3d(x_true, y_true, truth.z_m);
+  EXPECT_LT(error.norm(), 0.02) << error.transpose();
+}
+
+TEST(Ekf, GyroBiasIsLearnedWhileStandingAndTheAttitudeStaysUnbiased) {
+  // Standing (as during a scan): the gyro reads only its bias and noise, the IMU attitude is constant. The
+  // bias states must converge to the bias, so that the attitude does not drift away from the IMU's.
+  EkfSettings settings;
+  const Eigen::Vector3d bias(0.0012, -0.0008, 0.0015);
+  Vector6d s0;
+  s0 << 0.0, 0.0, 0.0, 0.4, -0.15, 0.05;
+  PoseEkf ekf(s0, Matrix6d::Identity() * 1e-4, settings);
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  for (int k = 0; k < 1000; ++k) {  // 100 s at 10 Hz
+    const Eigen::Vector3d w = bias + settings.rate_noise_rad_s * Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+    ekf.predict(0.0, w, 0.1);
+    ekf.updateAttitude({0.4 + settings.attitude_noise_rad * noise(rng),
+                        -0.15 + settings.attitude_noise_rad * noise(rng),
+                        0.05 + settings.attitude_noise_rad * noise(rng)});
+  }
+  // The gyro's bias sits in its own rows (about the body axes); the filter's error must be well below the bias.
+  EXPECT_LT((ekf.state().segment<3>(kStateBiasX) - bias).norm(), 0.0002) << ekf.state().transpose();
+  EXPECT_LT(std::abs(ekf.state()[kStatePitch] + 0.15), 0.001);
+}
+
+TEST(Ekf, BadInputsAreRejected) {
+  EkfSettings bad;
+  bad.attitude_noise_rad = 0.0;
+  EXPECT_FALSE(bad.validate());
+  EXPECT_NE(bad.validate().message().find("attitude_noise_rad"), std::string::npos);
+  EXPECT_THROW(PoseEkf(Vector6d::Zero(), Matrix6d::Identity(), bad), std::invalid_argument);
+  EXPECT_THROW(PoseEkf(Vector6d::Zero(), -Matrix6d::Identity(), EkfSettings{}), std::invalid_argument);
+  PoseEkf ekf(Vector6d::Zero(), Matrix6d::Identity(), EkfSettings{});
+  EXPECT_THROW(ekf.predict(0.1, Eigen::Vector3d::Zero(), -0.1), std::invalid_argument);
+}
+
+TEST(Ekf, RegistrationCovarianceMapsThroughTheLaserMount) {
+  // Oracle: finite differences of the state of T_W_L Exp(delta) T_L_B with respect to delta.
+  RegistrationResult r;
+  Eigen::Isometry3d T_W_L = poseFromState((Vector6d() << 2.0, -1.0, 0.6, 0.7, -0.1, 0.05).finished());
+  r.T_target_source = T_W_L;
+  Eigen::Isometry3d T_B_L = Eigen::Isometry3d::Identity();
+  T_B_L.translation() = Eigen::Vector3d(0.075, 0.0, 0.5);
+  T_B_L.linear() = Eigen::AngleAxisd(0.1, Eigen::Vector3d(0.3, 1.0, 0.2).normalized()).toRotationMatrix();
+  std::mt19937 rng(7);
+  std::normal_distribution<double> n(0.0, 1.0);
+  Matrix6d A;
+  for (int i = 0; i < 36; ++i) A(i / 6, i % 6) = n(rng);
+  r.information = A * A.transpose() + Matrix6d::Identity();
+  r.num_inliers = 106;
+  r.final_cost = 100.0;  // scale (final_cost / (n - 6)) = 1
+  const std::optional<Matrix6d> cov = stateCovarianceFromRegistration(r, T_B_L);
+  ASSERT_TRUE(cov);
+  auto stateOf = [&](const Vector6d& delta) {
+    Eigen::Isometry3d E = Eigen::Isometry3d::Identity();
+    const Eigen::Vector3d w = delta.head<3>();
+    if (w.norm() > 0) E.linear() = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+    E.translation() = delta.tail<3>();  // first order in delta is all the Jacobian needs
+    return stateFromPose(T_W_L * E * T_B_L.inverse());
+  };
+  Matrix6d J;
+  for (int j = 0; j < 6; ++j) {
+    Vector6d plus = Vector6d::Zero(), minus = Vector6d::Zero();
+    plus[j] = 1e-6;
+    minus[j] = -1e-6;
+    J.col(j) = (stateOf(plus) - stateOf(minus)) / 2e-6;
+  }
+  const Matrix6d expected = J * r.information.inverse() * J.transpose();
+  EXPECT_LT((*cov - expected).norm(), 1e-6 * expected.norm());
+  r.num_inliers = 5;
+  EXPECT_FALSE(stateCovarianceFromRegistration(r, T_B_L));
+}
+
+}  // namespace
+}  // namespace tilam
