@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The README's demo: installs what is missing, builds (Release), simulates the paper scenario into
-# demo-session/, prints what is in it, and opens it in the inspector -- in a window when there is a
-# display, otherwise as screenshots in demo-output/.
+# demo-session/, prints what is in it, localizes and maps it with TILAM and the ICP-SLAM baseline (results in
+# demo-session/results/), and opens it in the inspector -- in a window when there is a display, otherwise as
+# screenshots in demo-output/.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -13,6 +14,7 @@ bin=build/release/app
 
 "${bin}/tilam" simulate --scenario paper --seed 1 --out demo-session --force
 "${bin}/tilam" info demo-session
+"${bin}/tilam" compare demo-session --no-ablations --markdown demo-session/results/compare.md
 
 if [ -n "${DISPLAY:-}" ]; then
   exec "${bin}/tilam-inspector" demo-session

@@ -15,6 +15,7 @@
 
 #include "cli/bench/ground_bench.h"
 #include "cli/bench/registration_bench.h"
+#include "cli/bench/timing.h"
 #include "cli/commands.h"
 #include "cli/console.h"
 #include "tilam/drivers/sim/laser.h"
@@ -30,22 +31,6 @@ struct BenchSimulateOptions {
   int repeats = 7;
   std::string json_out;
 };
-
-struct Timing {
-  double median_s = 0.0, min_s = 0.0, max_s = 0.0;
-};
-
-template <class Work>
-Timing timeRepeated(int repeats, Work&& work) {
-  std::vector<double> seconds;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    work();
-    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(seconds.begin(), seconds.end());
-  return {seconds[seconds.size() / 2], seconds.front(), seconds.back()};
-}
 
 int runBenchSimulate(const BenchSimulateOptions& options) {
   Result<sim::SimulatorConfig> config = sim::scenarioConfig(options.scenario, options.seed);

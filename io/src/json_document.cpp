@@ -290,4 +290,66 @@ Status JsonDocument::string(const nlohmann::json& value, const std::string& path
   return Status::ok();
 }
 
+// ---------------------------------------------------------------------------------------------------------
+// formatJson
+
+namespace {
+
+using nlohmann::ordered_json;
+
+bool isScalar(const ordered_json& j) { return !j.is_object() && !j.is_array(); }
+
+bool allScalar(const ordered_json& j) {
+  return std::all_of(j.begin(), j.end(), [](const ordered_json& e) { return isScalar(e); });
+}
+
+// Scalars and arrays of scalars only (a record with coordinates).
+bool flat(const ordered_json& j) {
+  return std::all_of(j.begin(), j.end(),
+                     [](const ordered_json& e) { return isScalar(e) || (e.is_array() && allScalar(e)); });
+}
+
+std::string inlineText(const ordered_json& j) {
+  if (isScalar(j)) return j.dump();
+  std::string out = j.is_object() ? "{" : "[";
+  bool first = true;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!first) out += ", ";
+    first = false;
+    if (j.is_object()) out += nlohmann::json(it.key()).dump() + ": ";
+    out += inlineText(*it);
+  }
+  return out + (j.is_object() ? "}" : "]");
+}
+
+void print(const ordered_json& j, const JsonLayout& layout, int depth, bool in_array, std::string& out) {
+  const bool long_strings = layout.split_long_string_arrays && j.is_array() && !j.empty() && j.front().is_string() &&
+                            inlineText(j).size() > layout.inline_object_max_chars;
+  const bool inline_object = j.is_object() && (layout.inline_objects_with_arrays ? flat(j) : allScalar(j)) &&
+                             (in_array || inlineText(j).size() <= layout.inline_object_max_chars);
+  if (isScalar(j) || j.empty() || (j.is_array() && allScalar(j) && !long_strings) || inline_object) {
+    out += inlineText(j);
+    return;
+  }
+  const std::string indent(2 * (depth + 1), ' ');
+  out += j.is_object() ? "{\n" : "[\n";
+  bool first = true;
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    if (!first) out += ",\n";
+    first = false;
+    out += indent;
+    if (j.is_object()) out += nlohmann::json(it.key()).dump() + ": ";
+    print(*it, layout, depth + 1, j.is_array(), out);
+  }
+  out += "\n" + std::string(2 * depth, ' ') + (j.is_object() ? "}" : "]");
+}
+
+}  // namespace
+
+std::string formatJson(const nlohmann::ordered_json& j, const JsonLayout& layout) {
+  std::string out;
+  print(j, layout, 0, false, out);
+  return out + "\n";
+}
+
 }  // namespace tilam::io_detail

@@ -13,6 +13,7 @@ namespace tilam {
 namespace {
 
 using io_detail::JsonDocument;
+using io_detail::ObjectReader;
 using nlohmann::json;
 using nlohmann::ordered_json;
 
@@ -39,53 +40,10 @@ auto& logFlag(Manifest& m, std::string_view key) {
 }
 
 // ---------------------------------------------------------------------------------------------------------
-// Writing: a small pretty printer, so that rows of numbers and scan records stay on one line each.
+// Writing
 
-bool isScalar(const ordered_json& j) { return !j.is_object() && !j.is_array(); }
-
-bool allScalar(const ordered_json& j) {
-  for (const auto& element : j) {
-    if (!isScalar(element)) return false;
-  }
-  return true;
-}
-
-std::string inlineText(const ordered_json& j) {
-  if (isScalar(j)) return j.dump();
-  std::string out = j.is_object() ? "{" : "[";
-  bool first = true;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!first) out += ", ";
-    first = false;
-    if (j.is_object()) out += json(it.key()).dump() + ": ";
-    out += inlineText(*it);
-  }
-  return out + (j.is_object() ? "}" : "]");
-}
-
-// Objects that fit this many characters go on one line; so do arrays of scalars and, whatever their
-// length, objects of scalars inside arrays (the scan records).
-constexpr std::size_t kInlineObjectMaxChars = 120;
-
-void print(const ordered_json& j, int depth, bool in_array, std::string& out) {
-  const bool compact = isScalar(j) || j.empty() || (j.is_array() && allScalar(j)) ||
-                       (j.is_object() && allScalar(j) && (in_array || inlineText(j).size() <= kInlineObjectMaxChars));
-  if (compact) {
-    out += inlineText(j);
-    return;
-  }
-  const std::string indent(2 * (depth + 1), ' ');
-  out += j.is_object() ? "{\n" : "[\n";
-  bool first = true;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!first) out += ",\n";
-    first = false;
-    out += indent;
-    if (j.is_object()) out += json(it.key()).dump() + ": ";
-    print(*it, depth + 1, j.is_array(), out);
-  }
-  out += "\n" + std::string(2 * depth, ' ') + (j.is_object() ? "}" : "]");
-}
+// Rows of numbers and scan records on one line each.
+constexpr io_detail::JsonLayout kManifestLayout{120, false, false};
 
 ordered_json toJson(const SessionManifest& m) {
   ordered_json j;
@@ -152,60 +110,6 @@ ordered_json toJson(const SessionManifest& m) {
 
 // ---------------------------------------------------------------------------------------------------------
 // Reading
-
-// Reads the members of one JSON object into C++ fields; every accessor names the object's path.
-class ObjectReader {
- public:
-  ObjectReader(const JsonDocument& doc, const json& object, std::string path)
-      : doc_(doc), object_(object), path_(std::move(path)) {}
-
-  const std::string& path() const { return path_; }
-  std::string childPath(const char* key) const { return JsonDocument::child(path_, key); }
-  Status onlyKeys(std::initializer_list<const char*> keys) const { return doc_.onlyKeys(object_, path_, keys); }
-  Result<const json*> member(const char* key) const { return doc_.member(object_, path_, key); }
-
-  Status number(const char* key, double& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.number(**v, childPath(key), out);
-  }
-  Status string(const char* key, std::string& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.string(**v, childPath(key), out);
-  }
-  Status integer(const char* key, std::int64_t min, std::int64_t max, std::int64_t& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.integer(**v, childPath(key), min, max, out);
-  }
-  Status unsignedInteger(const char* key, std::uint64_t& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.unsignedInteger(**v, childPath(key), out);
-  }
-  /// The member `key`, which must be an object.
-  Result<ObjectReader> object(const char* key) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    TILAM_RETURN_IF_ERROR(doc_.expectObject(**v, childPath(key)));
-    return ObjectReader(doc_, **v, childPath(key));
-  }
-  /// The string member `key`, which must equal `expected`.
-  Status exactString(const char* key, const char* expected) const {
-    std::string value;
-    TILAM_RETURN_IF_ERROR(string(key, value));
-    if (value != expected)
-      return Error(doc_.at(childPath(key)) + childPath(key) + ": expected \"" + expected + "\", found " +
-                   JsonDocument::describe(json(value)));
-    return Status::ok();
-  }
-
- private:
-  const JsonDocument& doc_;
-  const json& object_;
-  std::string path_;
-};
 
 // Reads an array of `rows` x `cols` numbers (cols > 0; rows == 0: any number of rows).
 Status readMatrix(const JsonDocument& doc, const json& value, const std::string& path, std::size_t rows,
@@ -390,10 +294,7 @@ Result<SessionManifest> parseSessionManifest(std::string_view json_text, std::st
 
 Result<std::string> formatSessionManifest(const SessionManifest& manifest) {
   TILAM_RETURN_IF_ERROR(manifest.validate());
-  std::string out;
-  print(toJson(manifest), 0, false, out);
-  out += '\n';
-  return out;
+  return io_detail::formatJson(toJson(manifest), kManifestLayout);
 }
 
 }  // namespace tilam

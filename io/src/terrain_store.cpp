@@ -20,7 +20,13 @@
 namespace tilam {
 namespace {
 
+using io_detail::formatJson;
 using io_detail::JsonDocument;
+using io_detail::JsonLayout;
+using io_detail::ObjectReader;
+
+// Rows of numbers and triangle records on one line each; long rows of state strings one string per line.
+constexpr JsonLayout kTerrainLayout{100, true, true};
 using nlohmann::json;
 using nlohmann::ordered_json;
 
@@ -39,65 +45,6 @@ constexpr const char* kSlopeEncoding =
     "height image";
 // Largest grid side a reader accepts (the model's own limit is max_grid_nodes).
 constexpr std::int64_t kMaxGridSide = 1000000;
-
-// ---------------------------------------------------------------------------------------------------------
-// Writing: a small pretty printer, so that rows of numbers and triangle records stay on one line each.
-
-bool isScalar(const ordered_json& j) { return !j.is_object() && !j.is_array(); }
-
-bool allScalar(const ordered_json& j) {
-  return std::all_of(j.begin(), j.end(), [](const ordered_json& e) { return isScalar(e); });
-}
-
-// Scalars and arrays of scalars only (a triangle record).
-bool flat(const ordered_json& j) {
-  return std::all_of(j.begin(), j.end(),
-                     [](const ordered_json& e) { return isScalar(e) || (e.is_array() && allScalar(e)); });
-}
-
-std::string inlineText(const ordered_json& j) {
-  if (isScalar(j)) return j.dump();
-  std::string out = j.is_object() ? "{" : "[";
-  bool first = true;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!first) out += ", ";
-    first = false;
-    if (j.is_object()) out += json(it.key()).dump() + ": ";
-    out += inlineText(*it);
-  }
-  return out + (j.is_object() ? "}" : "]");
-}
-
-// Long arrays of strings (the state rows) get one string per line.
-bool longStrings(const ordered_json& j) {
-  return j.is_array() && !j.empty() && j.front().is_string() && inlineText(j).size() > 100;
-}
-
-void print(const ordered_json& j, int depth, bool in_array, std::string& out) {
-  const bool compact = isScalar(j) || j.empty() || (j.is_array() && allScalar(j) && !longStrings(j)) ||
-                       (j.is_object() && flat(j) && (in_array || inlineText(j).size() <= 100));
-  if (compact) {
-    out += inlineText(j);
-    return;
-  }
-  const std::string indent(2 * (depth + 1), ' ');
-  out += j.is_object() ? "{\n" : "[\n";
-  bool first = true;
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!first) out += ",\n";
-    first = false;
-    out += indent;
-    if (j.is_object()) out += json(it.key()).dump() + ": ";
-    print(*it, depth + 1, j.is_array(), out);
-  }
-  out += "\n" + std::string(2 * depth, ' ') + (j.is_object() ? "}" : "]");
-}
-
-std::string toText(const ordered_json& j) {
-  std::string out;
-  print(j, 0, false, out);
-  return out + "\n";
-}
 
 ordered_json header(const char* kind, const RobotGeometry& robot) {
   ordered_json j;
@@ -237,85 +184,6 @@ Result<std::string> encodePng(const cv::Mat& image, const std::filesystem::path&
 
 // ---------------------------------------------------------------------------------------------------------
 // Reading
-
-// The members of one JSON object; every accessor names the object's path in its errors.
-class ObjectReader {
- public:
-  ObjectReader(const JsonDocument& doc, const json& object, std::string path)
-      : doc_(doc), object_(object), path_(std::move(path)) {}
-
-  const std::string& path() const { return path_; }
-  /// "file:line: " of this object.
-  std::string at() const { return doc_.at(path_); }
-  std::string childPath(const char* key) const { return JsonDocument::child(path_, key); }
-  Status onlyKeys(std::initializer_list<const char*> keys) const { return doc_.onlyKeys(object_, path_, keys); }
-  Result<const json*> member(const char* key) const { return doc_.member(object_, path_, key); }
-
-  Status number(const char* key, double& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.number(**v, childPath(key), out);
-  }
-  Status integer(const char* key, std::int64_t min, std::int64_t max, std::int64_t& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.integer(**v, childPath(key), min, max, out);
-  }
-  Status integer(const char* key, int& out) const {
-    std::int64_t v = 0;
-    TILAM_RETURN_IF_ERROR(integer(key, std::numeric_limits<int>::min(), std::numeric_limits<int>::max(), v));
-    out = static_cast<int>(v);
-    return Status::ok();
-  }
-  Status unsignedInteger(const char* key, std::uint64_t& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.unsignedInteger(**v, childPath(key), out);
-  }
-  Status string(const char* key, std::string& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    return doc_.string(**v, childPath(key), out);
-  }
-  Status boolean(const char* key, bool& out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    if (!(*v)->is_boolean())
-      return Error(doc_.at(childPath(key)) + childPath(key) + ": expected true or false, found " +
-                   JsonDocument::describe(**v));
-    out = (*v)->get<bool>();
-    return Status::ok();
-  }
-  Status exactString(const char* key, const char* expected) const {
-    std::string value;
-    TILAM_RETURN_IF_ERROR(string(key, value));
-    if (value != expected)
-      return Error(doc_.at(childPath(key)) + childPath(key) + ": expected \"" + expected + "\", found " +
-                   JsonDocument::describe(json(value)));
-    return Status::ok();
-  }
-  Result<ObjectReader> object(const char* key) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    TILAM_RETURN_IF_ERROR(doc_.expectObject(**v, childPath(key)));
-    return ObjectReader(doc_, **v, childPath(key));
-  }
-  /// An array of n numbers.
-  Status numbers(const char* key, std::size_t n, double* out) const {
-    auto v = member(key);
-    if (!v) return v.error();
-    const std::string path = childPath(key);
-    TILAM_RETURN_IF_ERROR(doc_.expectArray(**v, path, n));
-    for (std::size_t k = 0; k < n; ++k)
-      TILAM_RETURN_IF_ERROR(doc_.number((**v)[k], JsonDocument::element(path, k), out[k]));
-    return Status::ok();
-  }
-
- private:
-  const JsonDocument& doc_;
-  const json& object_;
-  std::string path_;
-};
 
 // format, format_version, units and conventions; `kind` gets the model kind.
 Status readHeader(const JsonDocument& doc, std::string& kind) {
@@ -642,7 +510,7 @@ Status writeTerrainModel(const std::filesystem::path& json_path, const SurfaceTe
   // Images first, the JSON last: the JSON on disk always describes a complete model.
   TILAM_RETURN_IF_ERROR(writeFileAtomically(images.height_png, *height_png));
   TILAM_RETURN_IF_ERROR(writeFileAtomically(images.slope_png, *slope_png));
-  return writeFileAtomically(json_path, toText(j));
+  return writeFileAtomically(json_path, formatJson(j, kTerrainLayout));
 }
 
 Status writeTerrainModel(const std::filesystem::path& json_path, const PaperTerrainModel& model) {
@@ -661,7 +529,7 @@ Status writeTerrainModel(const std::filesystem::path& json_path, const PaperTerr
                                      {"alpha_rad", t.alpha_rad},
                                      {"phi_rad", t.phi_rad}});
   j["triangles"] = triangles;
-  return writeFileAtomically(json_path, toText(j));
+  return writeFileAtomically(json_path, formatJson(j, kTerrainLayout));
 }
 
 Result<SurfaceTerrainModel> readSurfaceTerrainModel(const std::filesystem::path& json_path) {

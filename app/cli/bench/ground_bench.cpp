@@ -2,6 +2,7 @@
 // true labels) and on a simulated paper-scenario scan (the ray caster's labels, at the true pose), with a bare
 // height threshold timed in the same run for reference. Medians over repeated runs in one process.
 #include "cli/bench/ground_bench.h"
+#include "cli/bench/timing.h"
 
 #include <algorithm>
 #include <chrono>
@@ -85,22 +86,6 @@ Result<GroundCase> simulatedCase() {
   const Eigen::Isometry3d T_W_L = *T_W_B * session->manifest.robot.T_B_L;
   return GroundCase{"sim_paper_seed1_scan0", transformed(session->scans[0].cloud_L, T_W_L), T_W_L.translation(),
                     T_W_B->translation(), 0.25};
-}
-
-struct Timing {
-  double median_s = 0.0, min_s = 0.0, max_s = 0.0;
-};
-
-template <class Work>
-Timing timeRepeated(int repeats, Work&& work) {
-  std::vector<double> seconds;
-  for (int i = 0; i < repeats; ++i) {
-    const auto start = std::chrono::steady_clock::now();
-    work();
-    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-  }
-  std::sort(seconds.begin(), seconds.end());
-  return {seconds[seconds.size() / 2], seconds.front(), seconds.back()};
 }
 
 nlohmann::ordered_json methodJson(const char* method, const Timing& t, std::size_t points, const GroundScore& s) {
