@@ -275,7 +275,7 @@ int runCompare(const CompareOptions& o) {
 
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_option("--terrain", o.terrain,
-                  "Robot-terrain inclination model: surface (height grid with local plane fits) or paper (the\n"
+                  "Robot-terrain inclination model: surface (height grid of robust local fits) or paper (the\n"
                   "paper's triangle patches along the path with linear fits h1, h2, h3)")
       ->check(CLI::IsMember({"surface", "paper"}))
       ->capture_default_str();

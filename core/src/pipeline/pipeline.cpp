@@ -221,9 +221,6 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
   }
   for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
   PoseEkf ekf(s0, P0, settings.ekf);
-  Vector6d start_state = s0;
-  start_state.head<3>().setZero();
-  const Eigen::Isometry3d T_W_B_start = poseFromState(start_state);
 
   // Scans in time order.
   std::vector<std::size_t> scan_order(session.scans.size());
@@ -260,8 +257,15 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     const bool first_scan = !any_scan_used;
     any_scan_used = true;
     distance_since_scan_m = 0.0;
-    // The first scan defines W: it stands at the start pose, whatever error the EKF's state was given.
-    out.T_W_B_prior = first_scan ? T_W_B_start : ekf.pose();
+    // The first scan defines W: it stands at the origin with the EKF's attitude (the IMU averaged over the
+    // sweep), whatever position error the EKF's state was given.
+    if (first_scan) {
+      Vector6d start = ekf.poseState();
+      start.head<3>().setZero();
+      out.T_W_B_prior = poseFromState(start);
+    } else {
+      out.T_W_B_prior = ekf.pose();
+    }
 
     // Ground separation in W at the EKF pose (eq. 4-5 need z up).
     auto t0 = Clock::now();
@@ -354,13 +358,19 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     interval_ekf_s = 0.0;
   };
 
+  // A scan is processed at the end of its sweep: the robot stands still meanwhile, so the pose is the same, and
+  // the EKF has averaged the IMU attitude over the sweep (0.2 deg per sample; the terrain model inherits the
+  // scan pose's tilt, and on gentle terrain a 0.1 deg tilt is worth decimetres of position).
+  auto scanEnd = [&](std::size_t index) {
+    return session.manifest.scans[index].t_s + session.manifest.scans[index].duration_s;
+  };
   auto processScansUpTo = [&](double t_s) -> Status {
-    while (next_scan < scan_order.size() && session.manifest.scans[scan_order[next_scan]].t_s <= t_s + 1e-9) {
+    while (next_scan < scan_order.size() && scanEnd(scan_order[next_scan]) <= t_s + 1e-9) {
       const std::size_t index = scan_order[next_scan++];
       const bool had_scan = any_scan_used;
       TILAM_RETURN_IF_ERROR(processScan(index));
       if (result.scans.back().used) {
-        if (had_scan) closeInterval(session.manifest.scans[index].t_s);
+        if (had_scan) closeInterval(scanEnd(index));
         interval.terrain_scan_index = uses_terrain ? result.scans.back().scan_index : -1;
       }
       if (!reportProgress(progress, t_s / std::max(session.imu.back().t_s, 1e-9),

@@ -19,7 +19,8 @@
 // The same registration engine and settings serve every method. World frame: the base pose at the start of
 // the session is the origin with the IMU's first attitude (DESIGN.md §3; the simulator's ground truth uses the
 // same frame). The first scan is placed there and defines the map; an injected initial error
-// (initial_position_error_m, Table 3) is an error of the EKF's state against that map.
+// (initial_position_error_m, Table 3) is an error of the EKF's state against that map. Scans are processed at the
+// end of their sweep, during which the robot stands still and the EKF averages the IMU attitude.
 
 #include <memory>
 #include <optional>
