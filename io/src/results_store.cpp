@@ -195,7 +195,7 @@ std::string formatReportMarkdown(const ProcessReport& r) {
         fixed(t.matching_total_s, 4) + " s | " + fixed(t.total_s, 4) + " s |\n";
   md += "| paper TILAM | 0.09 s × 3 = 0.27 s | 1.2 s × 2 = 2.4 s | 2.67 s |\n";
   md += "| paper ICP-based SLAM | 0.02 s × 5 = 0.1 s | 1.2 s × 5 = 6 s | 6.1 s |\n\n";
-  md += "Whole run including loading-free bookkeeping: " + fixed(t.wall_clock_s, 4) + " s.\n\n";
+  md += "The whole run (wall clock, everything but reading the session): " + fixed(t.wall_clock_s, 4) + " s.\n\n";
   if (!r.convergence.empty()) {
     md += "## Table 3: convergence from an initial position error\n\n";
     md += "Period from the start of the motion until the run stays within " + fixed(r.convergence[0].threshold_m, 3) +
