@@ -1,5 +1,7 @@
 #include "tilam/core/localization/ekf.h"
 
+#include "../settings_check.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,17 +9,8 @@
 namespace tilam {
 namespace {
 
-Status requireNonNegative(const char* name, double value) {
-  if (!std::isfinite(value) || value < 0.0)
-    return Error(std::string(name) + " must be finite and >= 0, is " + std::to_string(value));
-  return Status::ok();
-}
-
-Status requirePositive(const char* name, double value) {
-  if (!std::isfinite(value) || !(value > 0.0))
-    return Error(std::string(name) + " must be finite and > 0, is " + std::to_string(value));
-  return Status::ok();
-}
+using core_detail::requireNonNegative;
+using core_detail::requirePositive;
 
 template <class State>
 EulerZYX eulerOf(const State& s) {

@@ -7,10 +7,13 @@
 #include <string>
 #include <utility>
 
+#include "../settings_check.h"
 #include "tilam/core/registration/voxel_grid.h"
 
 namespace tilam {
 namespace {
+
+using core_detail::requirePositive;
 
 using Clock = std::chrono::steady_clock;
 
@@ -84,12 +87,6 @@ PointCloud deduplicate(const PointCloud& map, double voxel_m) {
     out.label.insert(out.label.end(), reduced.label.begin(), reduced.label.end());
   }
   return out;
-}
-
-Status requirePositive(const char* name, double value) {
-  if (!std::isfinite(value) || !(value > 0.0))
-    return Error(std::string(name) + " must be finite and > 0, is " + std::to_string(value));
-  return Status::ok();
 }
 
 }  // namespace
@@ -308,14 +305,18 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     }
     out.T_W_B = T_W_B;
 
+    // The scan in W at its final pose, for the map and the terrain model (its time goes to the first of them).
+    t0 = Clock::now();
+    const PointCloud scan_W = out.merged || uses_terrain ? transformed(scan.cloud_L, T_W_B * T_B_L) : PointCloud();
+    const double transform_s = secondsSince(t0);
+
     if (out.merged) {
       t0 = Clock::now();
-      const PointCloud scan_W = transformed(scan.cloud_L, T_W_B * T_B_L);
       appendToMap(map_W, scan_W, *labels, out.scan_index);
       const PointCloud non_ground = selectLabel(scan_W, *labels, PointLabel::NonGround);
       map_non_ground_W.points.insert(map_non_ground_W.points.end(), non_ground.points.begin(), non_ground.points.end());
       target.reset();
-      out.map_s = secondsSince(t0);
+      out.map_s = transform_s + secondsSince(t0);
     }
 
     // The next interval's terrain model: this scan's ground points at the corrected pose.
@@ -323,9 +324,11 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
       t0 = Clock::now();
       PointCloud near_W;
       const Eigen::Vector2d centre = T_W_B.translation().head<2>();
-      for (const Eigen::Vector3d& p :
-           selectLabel(transformed(scan.cloud_L, T_W_B * T_B_L), *labels, PointLabel::Ground).points)
-        if ((p.head<2>() - centre).norm() <= settings.terrain_radius_m) near_W.points.push_back(p);
+      for (std::size_t i = 0; i < scan_W.size(); ++i) {
+        const Eigen::Vector3d& p = scan_W.points[i];
+        if ((*labels)[i] == PointLabel::Ground && (p.head<2>() - centre).norm() <= settings.terrain_radius_m)
+          near_W.points.push_back(p);
+      }
       const PointCloud ground_W = near_W.empty() ? near_W : voxelDownsample(near_W, settings.terrain_voxel_m);
       TerrainSnapshot snapshot;
       snapshot.scan_index = out.scan_index;
@@ -340,7 +343,7 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
         if (!model) return model.error().withContext(where + ": paper terrain model");
         snapshot.paper = std::make_shared<const PaperTerrainModel>(std::move(model).value());
       }
-      snapshot.build_s = secondsSince(t0);
+      snapshot.build_s = (out.merged ? 0.0 : transform_s) + secondsSince(t0);
       result.terrain_models.push_back(std::move(snapshot));
       terrain = &result.terrain_models.back().model();
       ekf.resetTerrainSpacing();
