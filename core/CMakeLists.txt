@@ -4,8 +4,11 @@ tilam_library(core SOURCES
   src/ground/ground_filter.cpp
   src/localization/ekf.cpp
   src/pipeline/evaluation.cpp
+  src/pipeline/map_builder.cpp
+  src/pipeline/map_util.cpp
   src/pipeline/pipeline.cpp
   src/pipeline/report.cpp
+  src/pipeline/terrain_profile.cpp
   src/point_cloud.cpp
   src/registration/kdtree.cpp
   src/registration/local_geometry.cpp

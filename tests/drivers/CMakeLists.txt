@@ -19,6 +19,12 @@ tilam_add_test(pipeline_sim_tests
   LIBS tilam::drivers
   LABELS drivers)
 
+# The interactive ICP merge engine (core) on a simulated session, against its ground truth.
+tilam_add_test(map_builder_sim_tests
+  SOURCES map_builder_sim_test.cpp
+  LIBS tilam::drivers
+  LABELS drivers)
+
 # The terrain-inclination models (core) on simulated scans, against the simulator's contact model.
 tilam_add_test(terrain_sim_tests
   SOURCES terrain_sim_test.cpp
