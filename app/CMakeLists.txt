@@ -25,6 +25,7 @@ add_executable(tilam
   cli/bench/registration_cases.cpp
   cli/bench_command.cpp
   cli/console.cpp
+  cli/export_command.cpp
   cli/ground_command.cpp
   cli/info_command.cpp
   cli/merge_command.cpp

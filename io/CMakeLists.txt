@@ -1,7 +1,7 @@
 # tilam::io -- file formats and the session store. PCL is a private dependency: its headers stay in .cpp files
 # (today only pcd.cpp, for PCL's LZF decompressor).
 find_package(PCL 1.13 REQUIRED COMPONENTS common io)
-# OpenCV (private) encodes the terrain model's PNG images (terrain_store.cpp).
+# OpenCV (private) encodes the terrain images: PNGs (terrain_store.cpp), the height TIFF (terrain_export.cpp).
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 
 tilam_library(io SOURCES
@@ -12,11 +12,14 @@ tilam_library(io SOURCES
   src/json_document.cpp
   src/pcd.cpp
   src/ply.cpp
+  src/pose_lines.cpp
   src/results_store.cpp
   src/session_manifest.cpp
   src/session_store.cpp
+  src/terrain_export.cpp
   src/terrain_store.cpp
   src/text.cpp
+  src/trajectory_export.cpp
   src/transform_file.cpp
   src/tum.cpp
 )

@@ -13,5 +13,6 @@ void addMergeCommand(CLI::App& app, int& exit_code);
 void addGroundCommand(CLI::App& app, int& exit_code);
 void addProcessCommand(CLI::App& app, int& exit_code);
 void addCompareCommand(CLI::App& app, int& exit_code);
+void addExportCommand(CLI::App& app, int& exit_code);
 
 }  // namespace tilam::cli

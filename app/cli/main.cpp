@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   addGroundCommand(app, exit_code);
   addProcessCommand(app, exit_code);
   addCompareCommand(app, exit_code);
+  addExportCommand(app, exit_code);
   addBenchCommand(app, exit_code);
 
   try {

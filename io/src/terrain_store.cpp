@@ -7,14 +7,15 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "json_document.h"
+#include "terrain_image.h"
 #include "tilam/io/atomic_file.h"
 
 namespace tilam {
@@ -138,48 +139,39 @@ HeightImage heightImage(const SurfaceTerrainGrid& grid) {
     hi = std::max(hi, grid.height_m[k]);
   }
   HeightImage out;
-  out.image = cv::Mat(grid.ny, grid.nx, CV_16UC1, cv::Scalar(0));
-  if (!(lo <= hi)) return out;  // nothing covered
+  if (!(lo <= hi)) {  // nothing covered
+    out.image = cv::Mat(grid.ny, grid.nx, CV_16UC1, cv::Scalar(0));
+    return out;
+  }
   // A flat model still gets a positive scale (1 micrometre).
   out.scale_m = hi > lo ? (hi - lo) / 65534.0 : 1e-6;
   out.offset_m = lo - out.scale_m;
-  for (int j = 0; j < grid.ny; ++j) {
-    for (int i = 0; i < grid.nx; ++i) {
-      const std::size_t k = grid.index(i, j);
-      if (grid.state[k] == TerrainNodeState::Uncovered) continue;
-      const double v = 1.0 + std::round((grid.height_m[k] - lo) / out.scale_m);
-      out.image.at<std::uint16_t>(grid.ny - 1 - j, i) = static_cast<std::uint16_t>(std::clamp(v, 1.0, 65535.0));
-    }
-  }
+  out.image = io_detail::northUpImage<std::uint16_t>(
+      grid, CV_16UC1, cv::Scalar(0), [&](int i, int j) -> std::optional<std::uint16_t> {
+        const std::size_t k = grid.index(i, j);
+        if (grid.state[k] == TerrainNodeState::Uncovered) return std::nullopt;
+        const double v = 1.0 + std::round((grid.height_m[k] - lo) / out.scale_m);
+        return static_cast<std::uint16_t>(std::clamp(v, 1.0, 65535.0));
+      });
   return out;
 }
 
 cv::Mat slopeImage(const SurfaceTerrainModel& model) {
-  const SurfaceTerrainGrid& grid = model.grid();
-  cv::Mat image(grid.ny, grid.nx, CV_8UC3, cv::Scalar(0, 0, 0));
-  for (int j = 0; j < grid.ny; ++j) {
-    for (int i = 0; i < grid.nx; ++i) {
-      const double slope = model.nodeSlopeDeg(i, j);
-      if (std::isnan(slope)) continue;
-      // Green -> yellow -> red (BGR).
-      const double t = std::clamp(slope / kTerrainSlopeImageMaxDeg, 0.0, 1.0);
-      const auto channel = [](double v) {
-        return static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(v, 0.0, 1.0)));
-      };
-      image.at<cv::Vec3b>(grid.ny - 1 - j, i) = cv::Vec3b(0, channel(2.0 * (1.0 - t)), channel(2.0 * t));
-    }
-  }
-  return image;
+  return io_detail::northUpImage<cv::Vec3b>(
+      model.grid(), CV_8UC3, cv::Scalar(0, 0, 0), [&](int i, int j) -> std::optional<cv::Vec3b> {
+        const double slope = model.nodeSlopeDeg(i, j);
+        if (std::isnan(slope)) return std::nullopt;
+        // Green -> yellow -> red (BGR).
+        const double t = std::clamp(slope / kTerrainSlopeImageMaxDeg, 0.0, 1.0);
+        const auto channel = [](double v) {
+          return static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(v, 0.0, 1.0)));
+        };
+        return cv::Vec3b(0, channel(2.0 * (1.0 - t)), channel(2.0 * t));
+      });
 }
 
 Result<std::string> encodePng(const cv::Mat& image, const std::filesystem::path& path) {
-  std::vector<std::uint8_t> bytes;
-  try {
-    if (!cv::imencode(".png", image, bytes)) return Error(path.string() + ": OpenCV could not encode the PNG image");
-  } catch (const cv::Exception& e) {
-    return Error(path.string() + ": OpenCV could not encode the PNG image: " + e.what());
-  }
-  return std::string(bytes.begin(), bytes.end());
+  return io_detail::encodeImage(image, ".png", "PNG", path);
 }
 
 // ---------------------------------------------------------------------------------------------------------

@@ -1,10 +1,13 @@
 #include "tilam/io/tum.h"
 
 #include <cmath>
+#include <iterator>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
+#include "pose_lines.h"
 #include "text.h"
 #include "tilam/io/atomic_file.h"
 
@@ -62,27 +65,21 @@ Result<Trajectory> readTum(const std::filesystem::path& path) {
   return trajectory;
 }
 
+Result<std::string> encodeTum(const Trajectory& trajectory) {
+  return io_detail::encodePoseLines(trajectory, "# timestamp tx ty tz qx qy qz qw\n",
+                                    {std::begin(kTumColumns), std::end(kTumColumns)}, ' ',
+                                    [](const StampedPose& pose, std::vector<double>& v) {
+                                      Eigen::Quaterniond q(Eigen::Matrix3d(pose.T_W_B.linear()));
+                                      if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+                                      const Eigen::Vector3d t = pose.T_W_B.translation();
+                                      v = {pose.t_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
+                                    });
+}
+
 Status writeTum(const std::filesystem::path& path, const Trajectory& trajectory) {
-  std::string out = "# timestamp tx ty tz qx qy qz qw\n";
-  for (std::size_t i = 0; i < trajectory.size(); ++i) {
-    const StampedPose& pose = trajectory[i];
-    Eigen::Quaterniond q(Eigen::Matrix3d(pose.T_W_B.linear()));
-    if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-    const Eigen::Vector3d t = pose.T_W_B.translation();
-    const double v[8] = {pose.t_s, t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w()};
-    for (int k = 0; k < 8; ++k) {
-      if (!std::isfinite(v[k]))
-        return Error(path.string() + ": pose " + std::to_string(i) + ": " + kTumColumns[k] + " is not finite");
-      if (k > 0) out += ' ';
-      io_detail::appendDouble(out, v[k]);
-    }
-    if (i > 0 && !(pose.t_s > trajectory[i - 1].t_s))
-      return Error(path.string() + ": pose " + std::to_string(i) +
-                   ": time is not after the pose before; times "
-                   "must increase strictly");
-    out += '\n';
-  }
-  return writeFileAtomically(path, out);
+  auto text = encodeTum(trajectory);
+  if (!text) return text.error().withContext(path.string());
+  return writeFileAtomically(path, *text);
 }
 
 }  // namespace tilam

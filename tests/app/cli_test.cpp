@@ -17,6 +17,8 @@
 
 #include "tilam/core/ground/ground_filter.h"
 #include "tilam/io/cloud_readers.h"
+#include "tilam/io/terrain_store.h"
+#include "tilam/io/tum.h"
 
 namespace {
 
@@ -496,6 +498,143 @@ TEST_F(SimulatedSession, ProcessBadInputsExitWithTheInputNamed) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("002.pcd"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(damaged / "results" / "tilam"));
+}
+
+std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+
+tilam::Trajectory readTrajectory(const fs::path& path) {
+  tilam::Result<tilam::Trajectory> t = tilam::readTum(path);
+  EXPECT_TRUE(t.isOk()) << t.message();
+  return t.isOk() ? *t : tilam::Trajectory{};
+}
+
+TEST_F(SimulatedSession, ExportWritesEveryFormatAndTheReadersOpenIt) {
+  const fs::path s = copy("export");
+  ASSERT_EQ(tilam("process '" + s.string() + "' --no-convergence").exit_code, 0);
+  const fs::path results = s / "results" / "tilam", out = scratch("export-out");
+  const std::string session = "export " + quoted(s);
+  CommandRun a = tilam(session + " --map " + quoted(out / "map.pcd") + " --trajectory " + quoted(out / "t.tum") +
+                       " --report " + quoted(out / "report.md"));
+  ASSERT_EQ(a.exit_code, 0) << a.err;
+  CommandRun b = tilam(session + " --map " + quoted(out / "map.ply") + " --trajectory " + quoted(out / "t.kitti") +
+                       " --terrain " + quoted(out / "terrain"));
+  ASSERT_EQ(b.exit_code, 0) << b.err;
+  CommandRun c = tilam(session + " --map " + quoted(out / "map.xyz") + " --trajectory " + quoted(out / "t.csv") +
+                       " --report " + quoted(out / "report.json"));
+  ASSERT_EQ(c.exit_code, 0) << c.err;
+  CommandRun d = tilam(session + " --trajectory " + quoted(out / "00.txt") + " --trajectory-format kitti");
+  ASSERT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_NE(b.out.find("terrain: 3 models"), std::string::npos) << b.out;
+
+  // The map: every format keeps the points and intensities; PCD also the scan index and the ground split.
+  const tilam::PointCloud map = readCloud(results / "map.pcd");
+  ASSERT_GT(map.size(), 10000u);
+  const tilam::PointCloud pcd = readCloud(out / "map.pcd");
+  EXPECT_EQ(pcd.points, map.points);
+  EXPECT_EQ(pcd.intensity, map.intensity);
+  EXPECT_EQ(pcd.line, map.line);
+  EXPECT_EQ(pcd.label, map.label);
+  EXPECT_NE(slurp(out / "map.pcd").find("ground"), std::string::npos);
+  for (const char* name : {"map.ply", "map.xyz"}) {
+    const tilam::PointCloud other = readCloud(out / name);
+    EXPECT_EQ(other.points, map.points) << name;
+    EXPECT_EQ(other.intensity, map.intensity) << name;
+  }
+
+  // The trajectory, as tilam process wrote it.
+  const tilam::Trajectory trajectory = readTrajectory(results / "trajectory.tum");
+  ASSERT_GT(trajectory.size(), 100u);
+  const tilam::Trajectory tum = readTrajectory(out / "t.tum");
+  ASSERT_EQ(tum.size(), trajectory.size());
+  for (std::size_t i = 0; i < tum.size(); ++i) {
+    ASSERT_EQ(tum[i].t_s, trajectory[i].t_s) << i;
+    ASSERT_EQ(tum[i].T_W_B.translation(), trajectory[i].T_W_B.translation()) << i;
+    ASSERT_TRUE(tum[i].T_W_B.linear().isApprox(trajectory[i].T_W_B.linear(), 1e-14)) << i;
+  }
+  const std::string kitti = slurp(out / "t.kitti");
+  EXPECT_EQ(slurp(out / "00.txt"), kitti);
+  std::istringstream kitti_lines(kitti);
+  std::size_t k = 0;
+  for (std::string line; std::getline(kitti_lines, line); ++k) {
+    ASSERT_LT(k, trajectory.size());
+    const std::vector<double> v = numbers(line);
+    ASSERT_EQ(v.size(), 12u) << line;
+    for (int r = 0; r < 3; ++r)
+      for (int col = 0; col < 4; ++col)
+        ASSERT_EQ(v[static_cast<std::size_t>(4 * r + col)], trajectory[k].T_W_B.matrix()(r, col)) << k;
+  }
+  EXPECT_EQ(k, trajectory.size());
+  const std::string csv = slurp(out / "t.csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "t_s,x_m,y_m,z_m,roll_deg,pitch_deg,yaw_deg");
+  EXPECT_EQ(static_cast<std::size_t>(std::count(csv.begin(), csv.end(), '\n')), trajectory.size() + 1);
+
+  // The terrain models: the same grids, each with its PNGs, the height TIFF and its world file.
+  for (const char* scan : {"000", "002", "004"}) {
+    const std::string name = std::string(scan) + ".json";
+    tilam::Result<tilam::SurfaceTerrainModel> original = tilam::readSurfaceTerrainModel(results / "terrain" / name);
+    tilam::Result<tilam::SurfaceTerrainModel> exported = tilam::readSurfaceTerrainModel(out / "terrain" / name);
+    ASSERT_TRUE(original.isOk()) << original.message();
+    ASSERT_TRUE(exported.isOk()) << exported.message();
+    EXPECT_EQ(exported->grid().height_m, original->grid().height_m) << scan;
+    EXPECT_EQ(exported->grid().state, original->grid().state) << scan;
+    for (const char* suffix : {".png", "-slope.png", ".tfw"})
+      EXPECT_TRUE(fs::exists(out / "terrain" / (std::string(scan) + suffix))) << scan << suffix;
+    EXPECT_EQ(slurp(out / "terrain" / (std::string(scan) + ".tif")).substr(0, 4), std::string("II*\0", 4)) << scan;
+  }
+
+  // The report, byte for byte.
+  EXPECT_EQ(slurp(out / "report.md"), slurp(results / "report.md"));
+  EXPECT_EQ(slurp(out / "report.json"), slurp(results / "report.json"));
+
+  // An existing output is kept without --force, and nothing else is written either.
+  std::ofstream(out / "report.md", std::ios::binary | std::ios::trunc) << "mine";
+  CommandRun kept = tilam(session + " --map " + quoted(out / "new.pcd") + " --report " + quoted(out / "report.md"));
+  EXPECT_EQ(kept.exit_code, 1);
+  EXPECT_NE(kept.err.find((out / "report.md").string() + ": exists (use --force"), std::string::npos) << kept.err;
+  EXPECT_EQ(slurp(out / "report.md"), "mine");
+  EXPECT_FALSE(fs::exists(out / "new.pcd"));
+  CommandRun kept_terrain = tilam(session + " --terrain " + quoted(out / "terrain"));
+  EXPECT_EQ(kept_terrain.exit_code, 1);
+  EXPECT_NE(kept_terrain.err.find("000.json: exists"), std::string::npos) << kept_terrain.err;
+  CommandRun forced = tilam(session + " --report " + quoted(out / "report.md") + " --force");
+  ASSERT_EQ(forced.exit_code, 0) << forced.err;
+  EXPECT_EQ(slurp(out / "report.md"), slurp(results / "report.md"));
+
+  // Results of a method that was not run: the error names the directory and what is there.
+  CommandRun method = tilam(session + " --method icp-slam --map " + quoted(out / "icp.pcd"));
+  EXPECT_EQ(method.exit_code, 1);
+  EXPECT_NE(method.err.find((s / "results" / "icp-slam").string()), std::string::npos) << method.err;
+  EXPECT_NE(method.err.find("tilam process"), std::string::npos) << method.err;
+  EXPECT_NE(method.err.find("results there: tilam"), std::string::npos) << method.err;
+  EXPECT_FALSE(fs::exists(out / "icp.pcd"));
+}
+
+TEST_F(SimulatedSession, ExportWithoutResultsSaysToProcessFirst) {
+  const fs::path out = scratch("export-none") / "map.pcd";
+  CommandRun r = tilam("export " + quoted(dir_) + " --map " + quoted(out));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find((dir_ / "results" / "tilam").string() + ": no results"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("run 'tilam process"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  CommandRun missing = tilam("export /nonexistent/tilam-session --map " + quoted(out));
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("/nonexistent/tilam-session"), std::string::npos) << missing.err;
+}
+
+TEST(CliExport, UsageErrorsExitTwoBeforeTheSessionIsRead) {
+  const std::string session = "export /nonexistent/tilam-session";
+  EXPECT_EQ(tilam(session).exit_code, 2);               // no output
+  EXPECT_EQ(tilam("export --map m.pcd").exit_code, 2);  // SESSION missing
+  EXPECT_EQ(tilam(session + " --map m.bin").exit_code, 2);
+  EXPECT_EQ(tilam(session + " --trajectory t.txt").exit_code, 2);  // TUM or KITTI?
+  EXPECT_EQ(tilam(session + " --trajectory t.tum --trajectory-format g2o").exit_code, 2);
+  EXPECT_EQ(tilam(session + " --trajectory-format kitti").exit_code, 2);
+  EXPECT_EQ(tilam(session + " --report r.html").exit_code, 2);
+  EXPECT_EQ(tilam(session + " --method ../x --map m.pcd").exit_code, 2);
+  CommandRun help = tilam("export --help");
+  EXPECT_EQ(help.exit_code, 0);
+  for (const char* word : {"--map", "--trajectory", "--terrain", "--report", "--force", ".kitti", "NNN.tif"})
+    EXPECT_NE(help.out.find(word), std::string::npos) << word << "\n" << help.out;
 }
 
 }  // namespace

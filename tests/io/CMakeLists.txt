@@ -7,7 +7,9 @@ tilam_add_test(io_tests
     pcd_pcl_test.cpp
     pcd_test.cpp
     session_store_test.cpp
+    terrain_export_test.cpp
     terrain_store_test.cpp
+    trajectory_export_test.cpp
     transform_file_test.cpp
     tum_test.cpp
   LIBS tilam::io
@@ -20,7 +22,8 @@ target_include_directories(io_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(io_tests PRIVATE ${PCL_DEFINITIONS})
 target_link_libraries(io_tests PRIVATE ${PCL_LIBRARIES})
 
-# terrain_store_test.cpp reads the terrain images with OpenCV and the JSON with nlohmann-json.
+# terrain_store_test.cpp and terrain_export_test.cpp read the terrain images with OpenCV, the JSON with
+# nlohmann-json.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 target_include_directories(io_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(io_tests PRIVATE opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

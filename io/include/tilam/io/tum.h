@@ -5,6 +5,7 @@
 // Thread-safe.
 
 #include <filesystem>
+#include <string>
 
 #include "tilam/core/result.h"
 #include "tilam/core/trajectory.h"
@@ -15,8 +16,12 @@ namespace tilam {
 /// wrong number of values and times that do not increase strictly ("traj.txt:5: ...").
 Result<Trajectory> readTum(const std::filesystem::path& path);
 
-/// Writes a TUM file atomically: a '#' header line, then one line per pose with the shortest exact decimal
-/// form of every number; quaternions have qw >= 0. Errors for non-finite values or unsorted times.
+/// The text of a TUM file: a '#' header line, then one line per pose with the shortest exact decimal form of
+/// every number; quaternions have qw >= 0. Errors name the pose of a non-finite value or of a time that is not
+/// after the one before ("pose 3: qx is not finite").
+Result<std::string> encodeTum(const Trajectory& trajectory);
+
+/// encodeTum written atomically (atomic_file.h); errors are prefixed with the path.
 [[nodiscard]] Status writeTum(const std::filesystem::path& path, const Trajectory& trajectory);
 
 }  // namespace tilam
