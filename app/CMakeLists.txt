@@ -39,9 +39,10 @@ target_link_libraries(tilam PRIVATE tilam::drivers tilam_bench_pcl tilam_app_com
                                     nlohmann_json::nlohmann_json TBB::tbb)
 
 # tilam-inspector: the desktop application.
-add_executable(tilam-inspector inspector/main.cpp)
+add_executable(tilam-inspector inspector/main.cpp inspector/render_bench.cpp)
 tilam_target_defaults(tilam-inspector)
-target_link_libraries(tilam-inspector PRIVATE tilam::widgets tilam_app_common CLI11::CLI11)
+target_link_libraries(tilam-inspector PRIVATE tilam::widgets tilam_app_common CLI11::CLI11
+                                              nlohmann_json::nlohmann_json)
 
 install(TARGETS tilam tilam-inspector RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(PROGRAMS cli/bench/open3d_registration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tilam)

@@ -22,6 +22,11 @@ fi
 mkdir -p demo-output
 # Qt wants a private runtime directory; a headless root shell often has none.
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
-xvfb-run -a -s "-screen 0 1920x1200x24" \
-  "${bin}/tilam-inspector" demo-session --screenshot demo-output/map.png --size 1280x800
-echo "no display: screenshots are in demo-output/"
+shot() { xvfb-run -a -s "-screen 0 1920x1200x24" "${bin}/tilam-inspector" "$@"; }
+shot demo-session --window-screenshot demo-output/window.png --size 1600x1000
+for view in scan ground terrain trajectory map; do
+  shot demo-session --view "${view}" --screenshot "demo-output/${view}.png" --size 1280x800
+done
+# The merge of the baseline's second scan: its EKF pose before ICP is visibly off.
+shot demo-session --view merge --method icp-slam --screenshot demo-output/merge.png --size 1280x800
+echo "no display: the inspector's window and its six views are in demo-output/"

@@ -1,6 +1,7 @@
 // tilam-inspector: the TILAM desktop application.
-//   tilam-inspector [SESSION]                                   opens the window (on SESSION if given)
-//   tilam-inspector SESSION --screenshot OUT.png [--size WxH]   renders the view to PNG and exits
+//   tilam-inspector [PATH]                                         opens the window (on PATH if given)
+//   tilam-inspector PATH --view V [--scan N] [--method M] --screenshot OUT.png [--size WxH]
+//                                                                  renders one view to PNG and exits
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
@@ -10,31 +11,110 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <CLI/CLI.hpp>
 #include <QApplication>
+#include <QEventLoop>
 #include <QSurfaceFormat>
 
+#include "inspector/render_bench.h"
 #include "tilam/app/version.h"
-#include "tilam/widgets/cloud_view.h"
 #include "tilam/widgets/main_window.h"
+#include "tilam/widgets/scene_view.h"
+#include "tilam/widgets/scenes.h"
 
 namespace {
+
+using namespace tilam;
+using namespace tilam::widgets;
 
 int fail(const std::string& message) {
   std::cerr << "tilam-inspector: " << message << '\n';
   return 1;
 }
 
+struct Options {
+  std::string path, view = "map", method = "tilam", color, camera, screenshot, size = "1280x800";
+  int scan = -1;
+  std::string window_screenshot;
+  std::string bench, bench_json;
+  std::size_t bench_points = 10'000'000;
+};
+
+// Renders one view of PATH to the screenshot file.
+int renderView(const Options& o, ViewRequest request, int width, int height) {
+  Result<InspectorDocument> document = openDocument(o.path);
+  if (!document) return fail(document.message());
+  PipelineSettings settings;
+  MethodRuns runs;
+  for (LocalizationMethod m : methodsForView(*document, request)) {
+    settings.method = m;
+    Result<std::shared_ptr<const PipelineResult>> run = runMethod(*document, settings, {});
+    if (!run) return fail(run.message());
+    runs[m] = *run;
+  }
+  settings.method = request.method;
+  Result<std::vector<Scene>> scenes = buildView(*document, runs, request, settings);
+  if (!scenes) return fail(scenes.message());
+  if (!o.camera.empty()) {
+    for (CameraPreset p : {CameraPreset::ThreeQuarter, CameraPreset::Top, CameraPreset::Side, CameraPreset::FollowPath})
+      if (o.camera == toString(p)) scenes->front().camera = p;
+  }
+  if (Status s = renderScenesToPng(std::move(*scenes), width, height, o.screenshot); !s) return fail(s.message());
+  std::cout << "wrote " << o.screenshot << " (" << toString(request.view) << " view of " << document->description
+            << ", " << width << "x" << height << ")\n";
+  return 0;
+}
+
+// Opens `path` in `window`, waits for it to load, and writes the whole window as PNG (atomically).
+int grabWindow(MainWindow& window, const std::string& path, const std::string& png) {
+  QEventLoop loop;
+  QObject::connect(&window, &MainWindow::documentOpened, &loop, &QEventLoop::quit);
+  QObject::connect(&window, &MainWindow::errorShown, &loop, &QEventLoop::quit);
+  window.openPath(QString::fromStdString(path));
+  loop.exec();
+  if (!window.lastError().isEmpty()) return fail(window.lastError().toStdString());
+  QApplication::processEvents();
+  const QString temp = QString::fromStdString(png + ".tmp");
+  if (!window.grab().save(temp, "PNG") || std::rename(temp.toStdString().c_str(), png.c_str()) != 0) {
+    std::remove(temp.toStdString().c_str());
+    return fail(png + ": cannot write the window screenshot");
+  }
+  std::cout << "wrote " << png << " (the main window on " << path << ")\n";
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App cli{"tilam-inspector: review TILAM sessions in 3D (scans, ground split, trajectories, map).",
-               "tilam-inspector"};
+  CLI::App cli{
+      "tilam-inspector: review TILAM sessions in 3D -- scans, ground split, terrain models, trajectories, ICP merges "
+      "and the global map -- and export them.\n"
+      "Without --screenshot it opens the window (on PATH if given). With --screenshot it renders one view of PATH "
+      "to a PNG and exits: 0 on success, 1 with a message on any error, 2 on bad arguments. Rendering needs an X "
+      "display; on a headless machine run it under xvfb-run -a -s \"-screen 0 1920x1200x24\".",
+      "tilam-inspector"};
   cli.set_version_flag("--version", std::string("tilam-inspector ") + TILAM_VERSION);
-  std::string session, screenshot, size = "1280x800";
-  cli.add_option("SESSION", session, "Session directory to open");
-  cli.add_option("--screenshot", screenshot,
-                 "Render the view to this PNG file and exit (needs an X display; "
-                 "use xvfb-run on a headless machine)");
-  cli.add_option("--size", size, "Size of the rendered view, WIDTHxHEIGHT pixels")->capture_default_str();
+  Options o;
+  cli.add_option("PATH", o.path, "A session directory, or a cloud file (PCD, PLY, KITTI .bin, uos .3d, CSV/XYZ)");
+  cli.add_option("--view", o.view,
+                 "View to render: scan, ground (the ground split), terrain (the terrain model coloured by slope), "
+                 "trajectory (every method against the ground-truth markers), merge (ICP before/after), map")
+      ->capture_default_str();
+  cli.add_option("--scan", o.scan, "Scan index for scan, ground, terrain and merge (default: the view's own)");
+  cli.add_option("--method", o.method,
+                 "Method whose run the terrain, merge and map views show: tilam, icp-slam, odometry")
+      ->capture_default_str();
+  cli.add_option("--color", o.color, "Point colours: class, height, intensity or scan (default: the view's own)");
+  cli.add_option("--camera", o.camera, "Camera preset: 3/4, top, side or follow (default: the view's own)");
+  cli.add_option("--screenshot", o.screenshot, "Render the view to this PNG file and exit");
+  cli.add_option("--window-screenshot", o.window_screenshot,
+                 "Open PATH in the main window (panels, tree, plot and view), wait until it is loaded, write the "
+                 "window as PNG and exit");
+  cli.add_option("--size", o.size, "Size of the rendered view, WIDTHxHEIGHT pixels")->capture_default_str();
+  cli.add_option("--bench", o.bench,
+                 "Measure instead of showing: 'render' (first frame and frame times of a large map, full and LOD) "
+                 "or 'gui-latency' (the longest GUI-thread stall during a merge and an export)");
+  cli.add_option("--bench-points", o.bench_points, "Points of the synthetic map of --bench render")
+      ->capture_default_str();
+  cli.add_option("--json", o.bench_json, "--bench: write the measurements as JSON to this file");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -42,12 +122,33 @@ int main(int argc, char** argv) {
   }
   std::smatch m;
   const std::regex size_pattern("([1-9][0-9]{1,4})x([1-9][0-9]{1,4})");
-  if (!std::regex_match(size, m, size_pattern))
-    return (std::cerr << "--size: expected WIDTHxHEIGHT, got '" << size << "'\n", 2);
+  if (!std::regex_match(o.size, m, size_pattern))
+    return (std::cerr << "--size: expected WIDTHxHEIGHT, got '" << o.size << "'\n", 2);
   const int width = std::stoi(m[1]), height = std::stoi(m[2]);
-  if (!screenshot.empty() && session.empty()) return (std::cerr << "--screenshot needs a SESSION\n", 2);
+  ViewRequest request;
+  const std::optional<ViewKind> view = viewKindFromString(o.view);
+  if (!view)
+    return (std::cerr << "--view: unknown view '" << o.view
+                      << "' (expected scan, ground, terrain, trajectory, merge or map)\n",
+            2);
+  request.view = *view;
+  request.scan = o.scan;
+  if (Status s = fromString(o.method, request.method); !s) return (std::cerr << "--method: " << s.message() << "\n", 2);
+  if (!o.color.empty()) {
+    request.color = colorModeFromString(o.color);
+    if (!request.color || *request.color == ColorMode::Fixed)
+      return (
+          std::cerr << "--color: unknown colour mode '" << o.color << "' (expected class, height, intensity, scan)\n",
+          2);
+  }
+  if (!o.camera.empty() && o.camera != "3/4" && o.camera != "top" && o.camera != "side" && o.camera != "follow")
+    return (std::cerr << "--camera: unknown preset '" << o.camera << "' (expected 3/4, top, side or follow)\n", 2);
+  if ((!o.screenshot.empty() || !o.window_screenshot.empty()) && o.path.empty())
+    return (std::cerr << "--screenshot and --window-screenshot need a PATH\n", 2);
+  if (!o.bench.empty() && o.bench != "render" && o.bench != "gui-latency")
+    return (std::cerr << "--bench: expected render or gui-latency, got '" << o.bench << "'\n", 2);
   if (std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr)
-    return fail("no display: set DISPLAY, or run under xvfb-run -a -s \"-screen 0 1280x1024x24\"");
+    return fail("no display: set DISPLAY, or run under xvfb-run -a -s \"-screen 0 1920x1200x24\"");
 
   // Before QApplication: the VTK widget needs its OpenGL format as the default.
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
@@ -56,19 +157,14 @@ int main(int argc, char** argv) {
   QApplication::setOrganizationName(QStringLiteral("TILAM"));
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));
 
-  tilam::widgets::MainWindow window;
-  if (!screenshot.empty())
-    window.cloudView()->setFixedSize(width, height);
-  else
-    window.resize(width, height);
-  window.show();
-  if (!session.empty()) {
-    if (tilam::Status s = window.openSession(session); !s) return fail(s.message());
-  }
-  if (screenshot.empty()) return QApplication::exec();
+  if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json);
+  if (o.bench == "gui-latency") return tilam::app::runGuiLatencyBench(o.path, o.bench_json);
+  if (!o.screenshot.empty()) return renderView(o, request, width, height);
 
-  QApplication::processEvents();
-  if (tilam::Status s = window.cloudView()->saveScreenshot(screenshot); !s) return fail(s.message());
-  std::cout << "wrote " << screenshot << " (" << width << "x" << height << ")\n";
-  return 0;
+  MainWindow window;
+  window.resize(width, height);
+  window.show();
+  if (!o.window_screenshot.empty()) return grabWindow(window, o.path, o.window_screenshot);
+  if (!o.path.empty()) window.openPath(QString::fromStdString(o.path));
+  return QApplication::exec();
 }

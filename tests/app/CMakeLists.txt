@@ -5,3 +5,12 @@ tilam_add_test(app_tests
   LABELS app)
 target_compile_definitions(app_tests PRIVATE TILAM_CLI="$<TARGET_FILE:tilam>")
 add_dependencies(app_tests tilam)
+
+# tilam-inspector's screenshot mode, end to end: it renders, so it needs an X display (xvfb-run).
+tilam_add_test(inspector_cli_tests
+  SOURCES inspector_cli_test.cpp
+  LIBS tilam::io Qt5::Gui
+  LABELS app)
+target_compile_definitions(inspector_cli_tests PRIVATE TILAM_INSPECTOR="$<TARGET_FILE:tilam-inspector>"
+                                                       TILAM_CLI="$<TARGET_FILE:tilam>")
+add_dependencies(inspector_cli_tests tilam-inspector tilam)

@@ -1,8 +1,13 @@
-#include "tilam/widgets/cloud_view.h"
+#include "tilam/widgets/scene_view.h"
+
+#include "widgets_test_env.h"
 
 #include <cstdlib>
 #include <filesystem>
+#include <limits>
 #include <memory>
+#include <optional>
+#include <vector>
 
 #include <QVTKOpenGLNativeWidget.h>
 #include <gtest/gtest.h>
@@ -15,22 +20,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-class CloudViewTest : public ::testing::Test {
+class SceneViewTest : public ::testing::Test {
  protected:
   // Every case fails (never skips) without a display: a rendering test that does not render is no test.
   void SetUp() override {
-    ASSERT_NE(std::getenv("DISPLAY"), nullptr) << "rendering tests need an X display: run under xvfb-run";
-    if (!app_) {
-      QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-      static int argc = 1;
-      static char name[] = "widgets_tests";
-      static char* argv[] = {name, nullptr};
-      app_ = std::make_unique<QApplication>(argc, argv);
-    }
+    ASSERT_TRUE(widgets_test::ensureApplication()) << "rendering tests need an X display: run under xvfb-run";
   }
-  static void TearDownTestSuite() { app_.reset(); }
-
-  static inline std::unique_ptr<QApplication> app_;
 };
 
 // A 4 m x 4 m ground patch (label Ground) with a 2 m column (NonGround) standing in its middle.
@@ -72,11 +67,11 @@ PixelCounts countClassPixels(const QImage& image) {
   return counts;
 }
 
-TEST_F(CloudViewTest, ScreenshotShowsGroundGreenAndObstacleRedAtLargeCoordinates) {
-  CloudView view;
+TEST_F(SceneViewTest, ScreenshotShowsGroundGreenAndObstacleRedAtLargeCoordinates) {
+  SceneView view;
   view.setFixedSize(320, 240);
   view.show();
-  view.setCloud(groundAndColumn(), ColorMode::Label);
+  view.setCloud(groundAndColumn(), ColorMode::Class);
   QApplication::processEvents();
 
   const fs::path dir = TILAM_TEST_OUTPUT_DIR;
@@ -96,8 +91,8 @@ TEST_F(CloudViewTest, ScreenshotShowsGroundGreenAndObstacleRedAtLargeCoordinates
   EXPECT_GT(counts.other, total / 10) << "background " << counts.other << " of " << total;
 }
 
-TEST_F(CloudViewTest, ScreenshotIntoMissingDirectoryFailsAndNamesThePath) {
-  CloudView view;
+TEST_F(SceneViewTest, ScreenshotIntoMissingDirectoryFailsAndNamesThePath) {
+  SceneView view;
   view.setFixedSize(64, 48);
   view.show();
   view.setCloud(groundAndColumn(), ColorMode::Height);
@@ -106,6 +101,101 @@ TEST_F(CloudViewTest, ScreenshotIntoMissingDirectoryFailsAndNamesThePath) {
   ASSERT_FALSE(s);
   EXPECT_NE(s.message().find(png.string()), std::string::npos);
   EXPECT_FALSE(fs::exists(png));
+}
+
+// The pixel at the middle of the view shows the patch: the picked point must be one of the cloud's points,
+// in world coordinates of UTM size, to float rounding of the shifted coordinates (micrometres).
+TEST_F(SceneViewTest, PickReturnsTheCloudPointInWorldCoordinatesAtUtmScale) {
+  PointCloud cloud = groundAndColumn();
+  for (auto& p : cloud.points) p += Eigen::Vector3d(500000.0, 4000000.0, 100.0);
+  SceneView view;
+  view.setFixedSize(320, 240);
+  view.show();
+  view.setCloud(cloud, ColorMode::Class);
+  view.setCameraPreset(CameraPreset::Top);
+  QApplication::processEvents();
+  std::optional<Eigen::Vector3d> picked = view.pickPoint(160, 120);
+  ASSERT_TRUE(picked);
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const auto& p : cloud.points) nearest = std::min(nearest, (p - *picked).norm());
+  EXPECT_LT(nearest, 1e-5) << "picked " << picked->transpose();
+  EXPECT_GT(picked->x(), 500990.0);
+  EXPECT_FALSE(view.pickPoint(2, 2)) << "a background pixel picks nothing";
+}
+
+TEST_F(SceneViewTest, MeasureModeReportsTheDistanceBetweenTwoPicks) {
+  SceneView view;
+  view.setFixedSize(320, 240);
+  view.show();
+  view.setCloud(groundAndColumn(), ColorMode::Class);
+  view.setCameraPreset(CameraPreset::Top);
+  QApplication::processEvents();
+  std::vector<double> distances;
+  QObject::connect(&view, &SceneView::distanceMeasured, [&](double d) { distances.push_back(d); });
+  view.setMeasureMode(true);
+  const std::optional<Eigen::Vector3d> a = view.pickPoint(100, 120);
+  const std::optional<Eigen::Vector3d> b = view.pickPoint(220, 120);
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(distances.size(), 1u);
+  EXPECT_NEAR(distances.front(), (*a - *b).norm(), 1e-12);
+  EXPECT_GT(distances.front(), 1.0);
+}
+
+TEST_F(SceneViewTest, HiddenLayerLeavesNoPixels) {
+  Scene scene;
+  const PointCloud cloud = groundAndColumn();
+  CloudLayer ground, column;
+  ground.name = "ground";
+  column.name = "column";
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    CloudLayer& layer = cloud.label[i] == PointLabel::Ground ? ground : column;
+    layer.cloud.points.push_back(cloud.points[i]);
+  }
+  ground.color_mode = column.color_mode = ColorMode::Fixed;
+  ground.color = palette::kGround;
+  column.color = palette::kNonGround;
+  scene.clouds = {ground, column};
+  SceneView view;
+  view.setFixedSize(320, 240);
+  view.show();
+  view.setScene(scene);
+  QApplication::processEvents();
+  const fs::path dir = TILAM_TEST_OUTPUT_DIR;
+  fs::create_directories(dir);
+  ASSERT_TRUE(view.saveScreenshot(dir / "layers-both.png"));
+  view.setLayerVisible("column", false);
+  EXPECT_FALSE(view.isLayerVisible("column"));
+  ASSERT_TRUE(view.saveScreenshot(dir / "layers-ground-only.png"));
+  const PixelCounts both = countClassPixels(QImage(QString::fromStdString((dir / "layers-both.png").string())));
+  const PixelCounts one = countClassPixels(QImage(QString::fromStdString((dir / "layers-ground-only.png").string())));
+  EXPECT_GT(both.red, 100);
+  EXPECT_EQ(one.red, 0);
+  EXPECT_GE(one.green, both.green) << "the column no longer hides ground behind it";
+}
+
+// Above the LOD threshold the decimated copy is drawn while the camera moves: fewer lit pixels, same place.
+TEST_F(SceneViewTest, InteractiveLodDrawsTheDecimatedCopy) {
+  PointCloud cloud;
+  for (int i = 0; i < 1500; ++i)
+    for (int j = 0; j < 1500; ++j) cloud.points.emplace_back(0.01 * i, 0.01 * j, 0.0);
+  cloud.label.assign(cloud.size(), PointLabel::Ground);
+  SceneView view;
+  view.setFixedSize(320, 240);
+  view.show();
+  view.setLodThreshold(1'000'000);
+  view.setCloud(cloud, ColorMode::Class);
+  view.setPointSize(1.0f);
+  view.setCameraPreset(CameraPreset::Top);
+  QApplication::processEvents();
+  const fs::path dir = TILAM_TEST_OUTPUT_DIR;
+  ASSERT_TRUE(view.saveScreenshot(dir / "lod-full.png"));
+  view.setInteractiveLod(true);
+  ASSERT_TRUE(view.saveScreenshot(dir / "lod-on.png"));
+  const PixelCounts full = countClassPixels(QImage(QString::fromStdString((dir / "lod-full.png").string())));
+  const PixelCounts lod = countClassPixels(QImage(QString::fromStdString((dir / "lod-on.png").string())));
+  EXPECT_GT(full.green, 10000);
+  EXPECT_GT(lod.green, 1000) << "the LOD copy is drawn";
+  EXPECT_LE(lod.green, full.green);
 }
 
 }  // namespace

@@ -1,31 +1,142 @@
 #pragma once
-// The inspector's main window.
+// The inspector's main window: session tree, 3D view, parameters, merge workflow, profile plot, log, export.
 
-#include <filesystem>
+#include <memory>
+#include <optional>
 
 #include <QMainWindow>
+#include <QString>
 
-#include "tilam/core/result.h"
+#include "tilam/core/pipeline/map_builder.h"
+#include "tilam/widgets/document.h"
+#include "tilam/widgets/scenes.h"
+
+class QComboBox;
+class QDoubleSpinBox;
+class QLabel;
+class QListWidget;
+class QPlainTextEdit;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+class QTreeWidget;
+class QTreeWidgetItem;
+class QMenu;
 
 namespace tilam::widgets {
 
-class CloudView;
+class ParametersPanel;
+class ProfileChart;
+class SceneView;
+class TaskRunner;
 
-/// The main window: a 3D view of the open session. GUI thread only.
+/// The main window. Wires the document, the views and the background tasks; nothing algorithmic happens here.
+/// Opening, re-running, merging and exporting run on the TaskRunner's worker thread; the GUI thread only
+/// builds scenes and renders. GUI thread only.
 class MainWindow : public QMainWindow {
   Q_OBJECT
 
  public:
   explicit MainWindow(QWidget* parent = nullptr);
+  ~MainWindow() override;
 
-  /// Opens a session directory and shows its scans in the world frame, coloured by class.
-  [[nodiscard]] Status openSession(const std::filesystem::path& dir);
-  CloudView* cloudView() const { return view_; }
+  /// Opens a session directory or a cloud file in the background, then runs the three methods on a session.
+  /// A failure shows an error dialog and keeps what was open.
+  void openPath(const QString& path);
+  /// Shows a view of the open document (scan < 0: the view's default).
+  void showView(ViewKind view, int scan = -1);
+
+  // The merge workflow (the Merge panel's buttons call these).
+  /// Proposes the smallest unmerged scan against the interactive map (started from the TILAM run).
+  void mergeNextScan();
+  /// Proposes scan `source` against scan `target` (target < 0: the interactive map).
+  void mergeScans(int source, int target);
+  /// Commits the pending proposal (asks before forcing one the quality gate rejected, unless `force`).
+  void acceptMerge(bool force = false);
+  void rejectMerge();
+  /// Takes back the last accepted merge.
+  void undoMerge();
+
+  // Exports, written atomically in the background; a failure leaves an existing file as it was.
+  void exportMap(const QString& path);         ///< .pcd (with a `ground` field), .ply, .xyz, .csv
+  void exportTrajectory(const QString& path);  ///< .tum, .kitti, .csv
+  void exportTerrain(const QString& path);     ///< .json (+ height and slope PNG), and .tif for surface models
+  void exportReport(const QString& path);      ///< .md, with the profile plot and the view as PNG next to it
+
+  SceneView* sceneView() const { return view_; }
+  TaskRunner* tasks() const { return tasks_; }
+  const InspectorDocument* document() const { return document_.get(); }
+  const std::optional<MapBuilder>& interactiveMap() const { return builder_; }
+  const std::optional<MergeProposal>& pendingMerge() const { return pending_; }
+  /// The message of the last error dialog (empty if none).
+  const QString& lastError() const { return last_error_; }
+
+ signals:
+  void documentOpened();
+  /// A background task finished: its continuation ran (the view shows its outcome).
+  void taskFinished(const QString& title, bool cancelled);
+  void errorShown(const QString& message);
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
+  void dragEnterEvent(QDragEnterEvent* event) override;
+  void dropEvent(QDropEvent* event) override;
 
  private:
-  void chooseAndOpenSession();
+  void buildMenus();
+  void buildDocks();
+  void rebuildTree();
+  void refreshLayers();
+  void refreshProfile(int scan);
+  void refreshMergeButtons();
+  void showInteractiveMap();
+  void showScenes(std::vector<Scene> scenes);
+  void showError(const QString& title, const QString& message);
+  /// A background task's error: a dialog, unless the operator cancelled the task (then a log line).
+  void taskFailed(const QString& title, const QString& message);
+  void log(const QString& line);
+  void addRecent(const QString& path);
+  void rebuildRecentMenu();
+  void rerun();
+  void chooseAndOpen(bool directory);
+  void chooseAndExport(const QString& what);
+  const PipelineResult* run(LocalizationMethod method) const;
+  LocalizationMethod currentMethod() const;
+  ColorMode currentColorMode() const;
+  /// Starts a background task unless one runs (then says so in the status bar).
+  bool startTask(const QString& title, std::function<std::function<void()>(const ProgressCallback&)> job);
 
-  CloudView* view_ = nullptr;
+  SceneView* view_ = nullptr;
+  TaskRunner* tasks_ = nullptr;
+  ParametersPanel* parameters_ = nullptr;
+  ProfileChart* profile_ = nullptr;
+  QTreeWidget* tree_ = nullptr;
+  QListWidget* layers_ = nullptr;
+  QPlainTextEdit* log_ = nullptr;
+  QProgressBar* progress_ = nullptr;
+  QPushButton* cancel_ = nullptr;
+  QLabel* pick_label_ = nullptr;
+  QComboBox* view_box_ = nullptr;
+  QComboBox* method_box_ = nullptr;
+  QComboBox* color_box_ = nullptr;
+  QDoubleSpinBox* point_size_ = nullptr;
+  QSpinBox* merge_source_ = nullptr;
+  QSpinBox* merge_target_ = nullptr;
+  QLabel* merge_quality_ = nullptr;
+  QPushButton* merge_next_ = nullptr;
+  QPushButton* merge_pair_ = nullptr;
+  QPushButton* accept_ = nullptr;
+  QPushButton* reject_ = nullptr;
+  QPushButton* undo_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+
+  std::shared_ptr<const InspectorDocument> document_;
+  MethodRuns runs_;
+  std::optional<MapBuilder> builder_;
+  std::optional<MergeProposal> pending_;
+  ViewRequest current_;
+  bool showing_interactive_map_ = false;
+  QString last_error_;
 };
 
 }  // namespace tilam::widgets

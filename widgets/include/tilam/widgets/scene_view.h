@@ -1,43 +1,94 @@
 #pragma once
-// A VTK 3D view of point clouds inside a Qt widget.
+// The VTK 3D view inside a Qt widget: draws a Scene (scene.h), one viewport or two side by side.
 
+#include <cstddef>
 #include <filesystem>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
+#include <Eigen/Core>
 #include <QWidget>
 
-#include "tilam/core/point_cloud.h"
 #include "tilam/core/result.h"
-
-class QVTKOpenGLNativeWidget;
+#include "tilam/widgets/scene.h"
 
 namespace tilam::widgets {
 
-/// How points are coloured.
-enum class ColorMode {
-  Label,   ///< ground green, non-ground red, unknown grey (paper Fig. 3)
-  Height,  ///< by z, blue (low) to yellow (high)
-};
-
-/// A 3D view of one point cloud. GUI thread only.
-class CloudView : public QWidget {
+/// A 3D view of one scene, or of two scenes side by side with one camera (a merge before and after).
+/// GUI thread only. Coordinates are shifted by one vector per scene set (shift()) before they become VTK's
+/// floats; picked points are returned in the world frame again, in double precision.
+class SceneView : public QWidget {
   Q_OBJECT
 
  public:
-  explicit CloudView(QWidget* parent = nullptr);
-  ~CloudView() override;
+  explicit SceneView(QWidget* parent = nullptr);
+  ~SceneView() override;
 
-  /// Shows `cloud` (world frame, metres) in place of what was shown. Coordinates are shifted by the cloud's
-  /// centroid before they are handed to VTK (single precision), so large outdoor coordinates stay exact.
+  /// Shows `scene` alone, in place of what was shown, with the scene's camera preset.
+  void setScene(Scene scene);
+  /// Shows `left` and `right` side by side with a shared camera (the preset of `left`).
+  void setSplitScenes(Scene left, Scene right);
+  /// Shows one cloud in world coordinates (convenience for a single cloud file).
   void setCloud(const PointCloud& cloud, ColorMode mode);
-  /// Points the camera at the cloud from above and behind (a 3/4 view).
-  void resetCamera();
-  /// Renders the view now and writes it as PNG (atomically: temp file, then rename).
+  /// The scenes shown (one, or two when split).
+  const std::vector<Scene>& scenes() const;
+
+  /// Recolours every cloud layer that is not ColorMode::Fixed.
+  void setCloudColorMode(ColorMode mode);
+  /// Point size of every cloud layer, pixels.
+  void setPointSize(float size_px);
+  /// Shows or hides the layer `name` (in both viewports); unknown names are ignored.
+  void setLayerVisible(const std::string& name, bool visible);
+  bool isLayerVisible(const std::string& name) const;
+  void setCameraPreset(CameraPreset preset);
+
+  /// Above this many points in a cloud layer, a decimated copy is drawn while the camera moves (LOD).
+  void setLodThreshold(std::size_t points);
+  /// Whether the decimated copies are shown (set while the camera moves; settable for measurements).
+  void setInteractiveLod(bool on);
+
+  /// The world point (double precision) of the cloud point nearest to widget pixel (x, y), top-left origin;
+  /// empty when no point is within a few pixels.
+  std::optional<Eigen::Vector3d> pickPoint(int x, int y);
+  /// In measure mode a click picks a point; every second pick draws the segment and emits distanceMeasured.
+  void setMeasureMode(bool on);
+  bool measureMode() const;
+
+  /// Whether the decimated copies are drawn now (while the camera moves, and for the first frame of a large
+  /// cloud until the event loop draws the full resolution).
+  bool showsDecimatedCopy() const;
+
+  /// Wall-clock seconds of the last scene change: building the VTK data, and rendering its first frame.
+  struct Timings {
+    double build_s = 0.0;
+    double first_frame_s = 0.0;
+  };
+  Timings lastTimings() const;
+
+  /// The world-to-view shift (subtracted before coordinates become floats).
+  Eigen::Vector3d shift() const;
+  /// Renders now; returns the wall-clock seconds the render took.
+  double renderNow();
+  /// Renders and writes the view as PNG (atomically: temp file, then rename). The error names the path.
   [[nodiscard]] Status saveScreenshot(const std::filesystem::path& png);
 
+ signals:
+  /// A click picked this world point.
+  void pointPicked(double x_m, double y_m, double z_m);
+  /// Measure mode: the distance between the last two picked points.
+  void distanceMeasured(double distance_m);
+
  private:
+  void rebuild();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+/// Renders `scenes` (one, or two side by side) in a fresh top-level view of width x height pixels and writes
+/// the PNG. Needs a QApplication and a display (Xvfb will do).
+[[nodiscard]] Status renderScenesToPng(std::vector<Scene> scenes, int width, int height,
+                                       const std::filesystem::path& png);
 
 }  // namespace tilam::widgets

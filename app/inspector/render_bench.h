@@ -1,0 +1,19 @@
+#pragma once
+// tilam-inspector --bench: measurements that need the GUI (a display), with JSON out.
+
+#include <cstddef>
+#include <string>
+
+namespace tilam::app {
+
+/// Writes a synthetic outdoor map of `points` points (terrain with trees, binary PCD) to a temporary file, opens
+/// it the way the inspector does (read, ground split, scene, first frame) and measures each step, then the frame
+/// time while orbiting the camera with all points and with the LOD copy. Prints JSON (and writes it to `json`
+/// when given). Returns the exit code.
+int runRenderBench(std::size_t points, int width, int height, const std::string& json);
+
+/// Opens `session` in the main window and runs an ICP merge, its accept and a map export, recording the longest
+/// gap between ticks of a 5 ms GUI-thread timer in each phase. Prints JSON (and writes it to `json`).
+int runGuiLatencyBench(const std::string& session, const std::string& json);
+
+}  // namespace tilam::app

@@ -1,0 +1,216 @@
+// The main window's workflows with QTest: open, merge (accept, reject, cancel, undo), export, error dialogs.
+#include "tilam/widgets/main_window.h"
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <QApplication>
+#include <QMessageBox>
+#include <QSignalSpy>
+
+#include "tilam/io/cloud_readers.h"
+#include "tilam/widgets/scene_view.h"
+#include "tilam/widgets/task_runner.h"
+#include "widgets_test_env.h"
+
+namespace tilam::widgets {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kWaitMs = 120'000;  // a generous bound for a background task on a loaded machine; not a speed test
+
+class MainWindowTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(widgets_test::ensureApplication()) << "rendering tests need an X display: run under xvfb-run";
+    window_ = std::make_unique<MainWindow>();
+    window_->resize(1024, 700);
+    window_->show();
+  }
+  void TearDown() override {
+    closeDialogs();
+    window_.reset();
+  }
+
+  // Runs `action` and waits until the background task it started has finished (its continuation ran).
+  ::testing::AssertionResult runTask(const std::function<void()>& action, bool* cancelled = nullptr) {
+    QSignalSpy finished(window_.get(), &MainWindow::taskFinished);
+    action();
+    if (!window_->tasks()->busy() && finished.count() == 0) return ::testing::AssertionFailure() << "no task started";
+    if (finished.count() == 0 && !finished.wait(kWaitMs)) return ::testing::AssertionFailure() << "task never finished";
+    if (cancelled) *cancelled = finished.takeFirst().at(1).toBool();
+    return ::testing::AssertionSuccess();
+  }
+  ::testing::AssertionResult openSession() {
+    auto result = runTask([&] { window_->openPath(QString::fromStdString(widgets_test::sessionDir().string())); });
+    if (!result) return result;
+    if (!window_->document())
+      return ::testing::AssertionFailure() << "not opened: " << window_->lastError().toStdString();
+    return ::testing::AssertionSuccess();
+  }
+  // Error dialogs are window-modal and non-blocking (open()): find them among the window's children.
+  std::vector<QMessageBox*> dialogs() const {
+    std::vector<QMessageBox*> out;
+    for (QMessageBox* box : window_->findChildren<QMessageBox*>())
+      if (box->isVisible()) out.push_back(box);
+    return out;
+  }
+  void closeDialogs() {
+    if (!window_) return;
+    for (QMessageBox* box : dialogs()) box->close();
+    QApplication::processEvents();
+  }
+  static fs::path outputDir() {
+    const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR) / "main-window";
+    fs::create_directories(dir);
+    return dir;
+  }
+
+  std::unique_ptr<MainWindow> window_;
+};
+
+TEST_F(MainWindowTest, OpensASessionAndShowsItsMap) {
+  ASSERT_TRUE(openSession());
+  EXPECT_TRUE(window_->document()->isSession());
+  ASSERT_EQ(window_->sceneView()->scenes().size(), 1u);
+  EXPECT_GT(window_->sceneView()->scenes().front().numPoints(), 10000u);
+  EXPECT_TRUE(dialogs().empty());
+}
+
+TEST_F(MainWindowTest, MergeNextScanProposesThenAcceptAddsItToTheMap) {
+  ASSERT_TRUE(openSession());
+  ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
+  ASSERT_TRUE(window_->pendingMerge()) << window_->lastError().toStdString();
+  const MergeProposal proposal = *window_->pendingMerge();
+  EXPECT_EQ(proposal.source_scan, 1) << "the interactive map starts with scan 0 only";
+  EXPECT_EQ(window_->sceneView()->scenes().size(), 2u) << "before and after, side by side";
+  ASSERT_TRUE(window_->interactiveMap());
+  const std::size_t before = window_->interactiveMap()->mergedScans().size();
+
+  ASSERT_TRUE(runTask([&] { window_->acceptMerge(true); }));
+  EXPECT_FALSE(window_->pendingMerge());
+  ASSERT_TRUE(window_->interactiveMap());
+  EXPECT_EQ(window_->interactiveMap()->mergedScans().size(), before + 1);
+  EXPECT_TRUE(window_->interactiveMap()->isMerged(1));
+  EXPECT_TRUE(window_->interactiveMap()->pose(1).isApprox(proposal.T_W_B_after));
+  EXPECT_EQ(window_->sceneView()->scenes().size(), 1u) << "back to the map";
+}
+
+TEST_F(MainWindowTest, RejectLeavesTheMapAsItWas) {
+  ASSERT_TRUE(openSession());
+  ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
+  ASSERT_TRUE(window_->pendingMerge());
+  const std::uint64_t state = window_->interactiveMap()->stateId();
+  const std::size_t merged = window_->interactiveMap()->mergedScans().size();
+  window_->rejectMerge();
+  EXPECT_FALSE(window_->pendingMerge());
+  EXPECT_EQ(window_->interactiveMap()->stateId(), state);
+  EXPECT_EQ(window_->interactiveMap()->mergedScans().size(), merged);
+  EXPECT_FALSE(window_->interactiveMap()->isMerged(1));
+}
+
+TEST_F(MainWindowTest, UndoTakesBackTheLastAcceptedMerge) {
+  ASSERT_TRUE(openSession());
+  ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
+  const std::uint64_t state = window_->interactiveMap()->stateId();
+  const Eigen::Isometry3d pose = window_->interactiveMap()->pose(1);
+  ASSERT_TRUE(runTask([&] { window_->acceptMerge(true); }));
+  ASSERT_TRUE(window_->interactiveMap()->isMerged(1));
+  window_->undoMerge();
+  EXPECT_FALSE(window_->interactiveMap()->isMerged(1));
+  EXPECT_EQ(window_->interactiveMap()->stateId(), state);
+  EXPECT_TRUE(window_->interactiveMap()->pose(1).isApprox(pose, 0.0));
+  EXPECT_EQ(window_->interactiveMap()->undoDepth(), 0u);
+}
+
+TEST_F(MainWindowTest, CancelledMergeLeavesNoProposalAndNoDialog) {
+  ASSERT_TRUE(openSession());
+  bool cancelled = false;
+  ASSERT_TRUE(runTask(
+      [&] {
+        window_->mergeNextScan();
+        window_->tasks()->cancel();
+      },
+      &cancelled));
+  EXPECT_TRUE(cancelled);
+  EXPECT_FALSE(window_->pendingMerge());
+  EXPECT_TRUE(dialogs().empty()) << "a cancel is not an error";
+}
+
+// The merge runs off the GUI thread: mergeNextScan returns at once with the work still running
+// (task_runner_test.cpp proves the runner's jobs run while the GUI thread's event loop goes on).
+TEST_F(MainWindowTest, MergeReturnsAtOnceAndFinishesInTheBackground) {
+  ASSERT_TRUE(openSession());
+  bool started_busy = false;
+  ASSERT_TRUE(runTask([&] {
+    window_->mergeNextScan();
+    started_busy = window_->tasks()->busy();
+  }));
+  EXPECT_TRUE(started_busy) << "mergeNextScan returned before the work was done";
+  EXPECT_TRUE(window_->pendingMerge());
+}
+
+TEST_F(MainWindowTest, TruncatedCloudFileShowsADialogNamingItAndKeepsTheSession) {
+  ASSERT_TRUE(openSession());
+  const InspectorDocument* open = window_->document();
+  PointCloud cloud;
+  for (int i = 0; i < 2000; ++i) cloud.points.emplace_back(0.01 * i, 0.0, 0.0);
+  const fs::path pcd = outputDir() / "truncated.pcd";
+  ASSERT_TRUE(writePointCloud(pcd, cloud));
+  fs::resize_file(pcd, fs::file_size(pcd) / 2);
+  ASSERT_TRUE(runTask([&] { window_->openPath(QString::fromStdString(pcd.string())); }));
+  ASSERT_EQ(dialogs().size(), 1u);
+  EXPECT_NE(dialogs().front()->text().toStdString().find(pcd.string()), std::string::npos)
+      << dialogs().front()->text().toStdString();
+  EXPECT_EQ(window_->document(), open) << "the open session stays";
+}
+
+TEST_F(MainWindowTest, MissingPathAndNonSessionDirectoryGiveDialogs) {
+  const fs::path missing = outputDir() / "does-not-exist.pcd";
+  ASSERT_TRUE(runTask([&] { window_->openPath(QString::fromStdString(missing.string())); }));
+  ASSERT_EQ(dialogs().size(), 1u);
+  EXPECT_NE(window_->lastError().toStdString().find(missing.string()), std::string::npos);
+  closeDialogs();
+  const fs::path empty = outputDir() / "empty-dir";
+  fs::create_directories(empty);
+  ASSERT_TRUE(runTask([&] { window_->openPath(QString::fromStdString(empty.string())); }));
+  ASSERT_EQ(dialogs().size(), 1u);
+  EXPECT_NE(window_->lastError().toStdString().find("session.json"), std::string::npos);
+  EXPECT_EQ(window_->document(), nullptr);
+}
+
+TEST_F(MainWindowTest, ExportsMapAndTrajectoryThatReadBack) {
+  ASSERT_TRUE(openSession());
+  const fs::path map = outputDir() / "map.pcd";
+  const fs::path tum = outputDir() / "trajectory.tum";
+  ASSERT_TRUE(runTask([&] { window_->exportMap(QString::fromStdString(map.string())); }));
+  ASSERT_TRUE(runTask([&] { window_->exportTrajectory(QString::fromStdString(tum.string())); }));
+  EXPECT_TRUE(dialogs().empty()) << window_->lastError().toStdString();
+  Result<LoadedCloud> read = readPointCloud(map);
+  ASSERT_TRUE(read) << read.message();
+  EXPECT_GT(read->cloud.size(), 10000u);
+  EXPECT_TRUE(fs::file_size(tum) > 1000);
+}
+
+TEST_F(MainWindowTest, FailedExportSaysWhyAndKeepsTheExistingFile) {
+  ASSERT_TRUE(openSession());
+  const fs::path target = outputDir() / "keep.xyz";
+  { std::ofstream(target) << "1 2 3\n"; }
+  // An unknown extension fails before anything is written; the existing file with the same stem stays.
+  const fs::path bad = outputDir() / "keep.unknown";
+  ASSERT_TRUE(runTask([&] { window_->exportMap(QString::fromStdString(bad.string())); }));
+  ASSERT_EQ(dialogs().size(), 1u);
+  EXPECT_NE(window_->lastError().toStdString().find(bad.string()), std::string::npos)
+      << window_->lastError().toStdString();
+  EXPECT_FALSE(fs::exists(bad));
+  std::ifstream in(target);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "1 2 3");
+}
+
+}  // namespace
+}  // namespace tilam::widgets

@@ -1,0 +1,159 @@
+// The pitch/roll chart rendered off screen: the series' colour is on the picture (and absent without the
+// series), the widget on screen keeps its size, a bad path is an error, and the whole picture against a golden.
+
+#include "tilam/widgets/profile_chart.h"
+
+#include <cmath>
+#include <filesystem>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <QApplication>
+#include <QColor>
+#include <QImage>
+
+#include "golden_image.h"
+#include "widgets_test_env.h"
+
+namespace tilam::widgets {
+namespace {
+
+namespace fs = std::filesystem;
+
+class ProfileChartTest : public ::testing::Test {
+ protected:
+  // Fails (never skips) without a display: a rendering test that does not render is no test.
+  void SetUp() override {
+    ASSERT_TRUE(widgets_test::ensureApplication()) << "rendering tests need an X display: run under xvfb-run";
+  }
+
+  static fs::path outputDir() {
+    const fs::path dir = TILAM_TEST_OUTPUT_DIR;
+    fs::create_directories(dir);
+    return dir;
+  }
+};
+
+using GoldenProfileChart = ProfileChartTest;
+
+// 12 m of a climb and a descent, with a model that covers the first 8 m and predicts 0.5 deg more pitch.
+std::vector<TerrainProfileSample> climb() {
+  std::vector<TerrainProfileSample> samples;
+  for (int k = 0; k <= 120; ++k) {
+    TerrainProfileSample s;
+    s.distance_m = 0.1 * k;
+    s.pitch_deg = -8.0 * std::sin(s.distance_m / 2.0);
+    s.roll_deg = 3.0 * std::cos(s.distance_m / 1.5);
+    if (s.distance_m < 8.0) {
+      s.model_pitch_deg = s.pitch_deg + 0.5;
+      s.model_roll_deg = s.roll_deg - 0.3;
+    }
+    samples.push_back(s);
+  }
+  return samples;
+}
+
+// Pixels within 40 per channel of `color` (the antialiased core of a 2 px line).
+int countNear(const QImage& image, const QColor& color) {
+  int n = 0;
+  for (int y = 0; y < image.height(); ++y)
+    for (int x = 0; x < image.width(); ++x) {
+      const QColor c = image.pixelColor(x, y);
+      if (std::abs(c.red() - color.red()) <= 40 && std::abs(c.green() - color.green()) <= 40 &&
+          std::abs(c.blue() - color.blue()) <= 40)
+        ++n;
+    }
+  return n;
+}
+
+const QColor kMagenta(220, 0, 180);
+const QColor kTeal(0, 150, 140);
+
+QImage load(const fs::path& png) { return QImage(QString::fromStdString(png.string())); }
+
+TEST_F(ProfileChartTest, SavedImageShowsTheSeriesInItsColour) {
+  ProfileChart chart;
+  chart.setProfiles({ProfileSeries{"run", climb(), false, kMagenta}});
+  const fs::path png = outputDir() / "profile_chart_magenta.png";
+  const Status saved = chart.saveImage(png, QSize(800, 600));
+  ASSERT_TRUE(saved) << saved.message();
+  const QImage image = load(png);
+  ASSERT_FALSE(image.isNull()) << png;
+  EXPECT_EQ(image.size(), QSize(800, 600));
+  // Measured and model lines in both charts, ~700 px long and 2 px wide each: well above 0.2 % of the picture.
+  const int total = image.width() * image.height();
+  const int magenta = countNear(image, kMagenta);
+  EXPECT_GT(magenta, total / 500) << magenta << " of " << total;
+  EXPECT_LT(magenta, total / 10) << magenta << " of " << total;
+
+  // The same profile in another colour: no magenta at all (the colour came from the series).
+  chart.setProfiles({ProfileSeries{"run", climb(), false, kTeal}});
+  const fs::path teal_png = outputDir() / "profile_chart_teal.png";
+  ASSERT_TRUE(chart.saveImage(teal_png, QSize(800, 600)));
+  const QImage teal = load(teal_png);
+  EXPECT_EQ(countNear(teal, kMagenta), 0);
+  EXPECT_GT(countNear(teal, kTeal), total / 500);
+}
+
+TEST_F(ProfileChartTest, SeriesWithoutColourGetDistinctPaletteColours) {
+  ProfileChart chart;
+  std::vector<TerrainProfileSample> other = climb();
+  for (TerrainProfileSample& s : other) s.pitch_deg += 2.0;
+  chart.setProfiles({ProfileSeries{"a", climb(), false, {}}, ProfileSeries{"b", other, true, {}}});
+  const fs::path png = outputDir() / "profile_chart_palette.png";
+  ASSERT_TRUE(chart.saveImage(png, QSize(640, 480)));
+  const QImage image = load(png);
+  // The palette's first two colours (profile_chart.cpp): blue and vermillion.
+  const int total = image.width() * image.height();
+  EXPECT_GT(countNear(image, QColor(0x00, 0x72, 0xB2)), total / 1000);
+  EXPECT_GT(countNear(image, QColor(0xD5, 0x5E, 0x00)), total / 1000);
+}
+
+TEST_F(ProfileChartTest, SavingLeavesTheWidgetOnScreenAlone) {
+  ProfileChart chart;
+  chart.resize(300, 200);
+  chart.show();
+  chart.setProfiles({ProfileSeries{"run", climb(), false, kMagenta}});
+  QApplication::processEvents();
+  ASSERT_TRUE(chart.saveImage(outputDir() / "profile_chart_large.png", QSize(1000, 700)));
+  EXPECT_EQ(chart.size(), QSize(300, 200));
+  EXPECT_EQ(load(outputDir() / "profile_chart_large.png").size(), QSize(1000, 700));
+  EXPECT_EQ(chart.profiles().size(), 1u);
+}
+
+TEST_F(ProfileChartTest, EmptyChartRenders) {
+  ProfileChart chart;
+  const fs::path png = outputDir() / "profile_chart_empty.png";
+  ASSERT_TRUE(chart.saveImage(png, QSize(400, 300)));
+  EXPECT_EQ(load(png).size(), QSize(400, 300));
+}
+
+TEST_F(ProfileChartTest, SavingIntoAMissingDirectoryFailsAndNamesThePath) {
+  ProfileChart chart;
+  chart.setProfiles({ProfileSeries{"run", climb(), false, kMagenta}});
+  const fs::path png = outputDir() / "no-such-dir" / "chart.png";
+  const Status saved = chart.saveImage(png, QSize(400, 300));
+  ASSERT_FALSE(saved);
+  EXPECT_NE(saved.message().find(png.string()), std::string::npos) << saved.message();
+  EXPECT_FALSE(fs::exists(png));
+  EXPECT_THROW((void)chart.saveImage(outputDir() / "chart.png", QSize(0, 300)), std::invalid_argument);
+}
+
+TEST_F(GoldenProfileChart, ClimbWithAModelGapAndAReferenceRun) {
+  ProfileChart chart;
+  std::vector<TerrainProfileSample> reference = climb();
+  for (TerrainProfileSample& s : reference) {
+    s.pitch_deg *= 0.8;
+    s.roll_deg += 1.0;
+    s.model_pitch_deg.reset();
+    s.model_roll_deg.reset();
+  }
+  chart.setProfiles({ProfileSeries{"TILAM", climb(), false, QColor(0x00, 0x72, 0xB2)},
+                     ProfileSeries{"ground truth", reference, true, QColor(0x33, 0x33, 0x33)}});
+  const fs::path png = outputDir() / "profile_chart.png";
+  ASSERT_TRUE(chart.saveImage(png, QSize(800, 600)));
+  EXPECT_TRUE(golden::matchesGolden(png, "profile_chart"));
+}
+
+}  // namespace
+}  // namespace tilam::widgets

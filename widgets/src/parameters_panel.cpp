@@ -1,0 +1,103 @@
+#include "tilam/widgets/parameters_panel.h"
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QFormLayout>
+#include <QGroupBox>
+#include <QPushButton>
+#include <QVBoxLayout>
+
+namespace tilam::widgets {
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+QDoubleSpinBox* spin(double lo, double hi, double step, int decimals, const QString& suffix, const QString& tip) {
+  auto* box = new QDoubleSpinBox;
+  box->setRange(lo, hi);
+  box->setSingleStep(step);
+  box->setDecimals(decimals);
+  box->setSuffix(suffix);
+  box->setToolTip(tip);
+  return box;
+}
+
+}  // namespace
+
+ParametersPanel::ParametersPanel(QWidget* parent) : QWidget(parent) {
+  auto* layout = new QVBoxLayout(this);
+
+  auto* ground = new QGroupBox(tr("Ground separation (eq. 4-5)"));
+  auto* ground_form = new QFormLayout(ground);
+  limit_dz_ = spin(0.01, 2.0, 0.05, 2, tr(" m"), tr("Largest height step to the last ground point"));
+  limit_slope_ = spin(0.05, 3.0, 0.05, 2, QString(), tr("Largest slope (rise over run) to the last ground point"));
+  ground_form->addRow(tr("Height step"), limit_dz_);
+  ground_form->addRow(tr("Slope"), limit_slope_);
+  layout->addWidget(ground);
+
+  auto* terrain = new QGroupBox(tr("Terrain model and EKF"));
+  auto* terrain_form = new QFormLayout(terrain);
+  terrain_ = new QComboBox;
+  terrain_->addItem(tr("surface (fitted grid)"), static_cast<int>(TerrainModelKind::Surface));
+  terrain_->addItem(tr("paper (triangles, eq. 6-9)"), static_cast<int>(TerrainModelKind::Paper));
+  terrain_update_ = new QCheckBox(tr("terrain constraint on"));
+  terrain_spacing_ = spin(0.05, 10.0, 0.1, 2, tr(" m"), tr("Travel between two terrain updates of the EKF"));
+  angle_floor_deg_ = spin(0.01, 5.0, 0.05, 2, tr(" deg"), tr("Smallest 1-sigma of the model's pitch and roll"));
+  terrain_form->addRow(tr("Model"), terrain_);
+  terrain_form->addRow(QString(), terrain_update_);
+  terrain_form->addRow(tr("Update every"), terrain_spacing_);
+  terrain_form->addRow(tr("Model angle sigma"), angle_floor_deg_);
+  layout->addWidget(terrain);
+
+  auto* icp = new QGroupBox(tr("ICP"));
+  auto* icp_form = new QFormLayout(icp);
+  metric_ = new QComboBox;
+  metric_->addItem(QStringLiteral("GICP"), static_cast<int>(RegistrationMetric::Gicp));
+  metric_->addItem(tr("point-to-plane"), static_cast<int>(RegistrationMetric::PointToPlane));
+  metric_->addItem(tr("point-to-point"), static_cast<int>(RegistrationMetric::PointToPoint));
+  voxel_ = spin(0.0, 2.0, 0.05, 2, tr(" m"), tr("Voxel edge of the reduction before ICP (0: none)"));
+  max_corr_ = spin(0.05, 10.0, 0.1, 2, tr(" m"), tr("Pairs farther apart are not used"));
+  icp_form->addRow(tr("Metric"), metric_);
+  icp_form->addRow(tr("Voxel"), voxel_);
+  icp_form->addRow(tr("Max. distance"), max_corr_);
+  layout->addWidget(icp);
+
+  rerun_ = new QPushButton(tr("Re-run"));
+  rerun_->setToolTip(tr("Run TILAM, ICP-SLAM and odometry again with these settings (Ctrl+R)"));
+  connect(rerun_, &QPushButton::clicked, this, &ParametersPanel::rerunRequested);
+  layout->addWidget(rerun_);
+  layout->addStretch(1);
+  setSettings(PipelineSettings{});
+}
+
+PipelineSettings ParametersPanel::settings() const {
+  PipelineSettings s = base_;
+  s.ground.limit_dz_m = limit_dz_->value();
+  s.ground.limit_slope = limit_slope_->value();
+  s.terrain = static_cast<TerrainModelKind>(terrain_->currentData().toInt());
+  s.terrain_update = terrain_update_->isChecked();
+  s.ekf.terrain_update_spacing_m = terrain_spacing_->value();
+  s.ekf.terrain_min_angle_sigma_rad = angle_floor_deg_->value() * kDegToRad;
+  s.registration.metric = static_cast<RegistrationMetric>(metric_->currentData().toInt());
+  s.registration.voxel_size_m = voxel_->value();
+  s.registration.max_correspondence_m = max_corr_->value();
+  return s;
+}
+
+void ParametersPanel::setSettings(const PipelineSettings& s) {
+  base_ = s;
+  limit_dz_->setValue(s.ground.limit_dz_m);
+  limit_slope_->setValue(s.ground.limit_slope);
+  terrain_->setCurrentIndex(terrain_->findData(static_cast<int>(s.terrain)));
+  terrain_update_->setChecked(s.terrain_update);
+  terrain_spacing_->setValue(s.ekf.terrain_update_spacing_m);
+  angle_floor_deg_->setValue(s.ekf.terrain_min_angle_sigma_rad / kDegToRad);
+  metric_->setCurrentIndex(metric_->findData(static_cast<int>(s.registration.metric)));
+  voxel_->setValue(s.registration.voxel_size_m);
+  max_corr_->setValue(s.registration.max_correspondence_m);
+}
+
+void ParametersPanel::setRunEnabled(bool enabled) { rerun_->setEnabled(enabled); }
+
+}  // namespace tilam::widgets

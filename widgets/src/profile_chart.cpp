@@ -1,0 +1,253 @@
+#include "tilam/widgets/profile_chart.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <utility>
+
+#include <QBuffer>
+#include <QByteArray>
+#include <QCoreApplication>
+#include <QGraphicsLayout>
+#include <QImage>
+#include <QPainter>
+#include <QPen>
+#include <QVBoxLayout>
+#include <QtCharts/QChart>
+#include <QtCharts/QChartView>
+#include <QtCharts/QLegend>
+#include <QtCharts/QLegendMarker>
+#include <QtCharts/QLineSeries>
+#include <QtCharts/QValueAxis>
+
+#include "tilam/io/atomic_file.h"
+
+namespace tilam::widgets {
+
+namespace {
+
+using QtCharts::QChart;
+using QtCharts::QChartView;
+using QtCharts::QLineSeries;
+using QtCharts::QValueAxis;
+
+constexpr double kPenWidthPx = 2.0;
+// Colour-blind-safe and distinct on white (Okabe & Ito's palette), for series without a colour.
+constexpr std::array<QRgb, 7> kPalette = {0x0072B2, 0xD55E00, 0x009E73, 0xCC79A7, 0xE69F00, 0x56B4E9, 0x000000};
+
+// Lowest and highest value seen, for an axis range.
+struct Range {
+  double lo = std::numeric_limits<double>::infinity();
+  double hi = -std::numeric_limits<double>::infinity();
+  void add(double v) {
+    if (!std::isfinite(v)) return;
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  bool empty() const { return lo > hi; }
+};
+
+// Outer padding of each chart; the left one grows to align the plot areas (alignPlotAreas).
+const QMargins kMargins(4, 4, 8, 4);
+
+QValueAxis* makeAxis(const QString& title) {
+  auto* axis = new QValueAxis;
+  axis->setTitleText(title);
+  axis->setTickType(QValueAxis::TicksDynamic);
+  axis->setTickAnchor(0.0);
+  return axis;
+}
+
+// A chart with one x (distance) and one y axis, white, with tight margins.
+QChart* makeChart(const QString& y_title, bool x_title) {
+  auto* chart = new QChart;
+  chart->setBackgroundRoundness(0.0);
+  chart->setMargins(kMargins);
+  chart->layout()->setContentsMargins(0, 0, 0, 0);
+  chart->addAxis(makeAxis(x_title ? QStringLiteral("distance along the path [m]") : QString()), Qt::AlignBottom);
+  chart->addAxis(makeAxis(y_title), Qt::AlignLeft);
+  return chart;
+}
+
+QValueAxis* xAxis(QChart* chart) { return static_cast<QValueAxis*>(chart->axes(Qt::Horizontal).front()); }
+QValueAxis* yAxis(QChart* chart) { return static_cast<QValueAxis*>(chart->axes(Qt::Vertical).front()); }
+
+// Adds `series` to `chart` on its axes; `in_legend` false hides its legend entry (continuations of a line).
+void addSeries(QChart* chart, QLineSeries* series, bool in_legend) {
+  chart->addSeries(series);
+  series->attachAxis(xAxis(chart));
+  series->attachAxis(yAxis(chart));
+  if (!in_legend)
+    for (auto* marker : chart->legend()->markers(series)) marker->setVisible(false);
+}
+
+QLineSeries* makeLine(const QString& name, const QColor& color, Qt::PenStyle style) {
+  auto* series = new QLineSeries;
+  series->setName(name);
+  QPen pen(color);
+  pen.setWidthF(kPenWidthPx);
+  pen.setStyle(style);
+  series->setPen(pen);
+  return series;
+}
+
+// 1, 2 or 5 times a power of ten, about span / 6: five to eight labelled ticks.
+double niceStep(double span) {
+  const double raw = span / 6.0;
+  const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
+  const double normalised = raw / magnitude;
+  return magnitude * (normalised <= 1.0 ? 1.0 : normalised <= 2.0 ? 2.0 : normalised <= 5.0 ? 5.0 : 10.0);
+}
+
+// [lo, hi] with ticks every niceStep, anchored at 0, labelled with as many decimals as the step needs.
+void setAxisRange(QValueAxis* axis, double lo, double hi) {
+  const double step = niceStep(hi - lo);
+  axis->setRange(lo, hi);
+  axis->setTickInterval(step);
+  const int decimals = std::max(0, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));
+  axis->setLabelFormat(QStringLiteral("%.") + QString::number(decimals) + QStringLiteral("f"));
+}
+
+// The y range: the data with a little room, never thinner than 1 deg (a flat run is not a line on the frame),
+// out to whole ticks.
+void fitY(QValueAxis* axis, const Range& range) {
+  double lo = range.empty() ? -1.0 : range.lo;
+  double hi = range.empty() ? 1.0 : range.hi;
+  const double pad = std::max(0.05 * (hi - lo), 0.5 * std::max(0.0, 1.0 - (hi - lo)));
+  lo -= pad;
+  hi += pad;
+  const double step = niceStep(hi - lo);
+  setAxisRange(axis, std::floor(lo / step) * step, std::ceil(hi / step) * step);
+}
+
+}  // namespace
+
+struct ProfileChart::Impl {
+  std::vector<ProfileSeries> profiles;
+  QChart* pitch = nullptr;  // owned by their views
+  QChart* roll = nullptr;
+};
+
+ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
+  impl_->pitch = makeChart(QStringLiteral("pitch [deg, + down]"), false);
+  impl_->roll = makeChart(QStringLiteral("roll [deg, + left up]"), true);
+  impl_->pitch->legend()->setAlignment(Qt::AlignTop);
+  impl_->pitch->legend()->setMarkerShape(QtCharts::QLegend::MarkerShapeFromSeries);  // solid or dashed
+  impl_->roll->legend()->hide();
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->setSpacing(0);
+  // The pitch chart carries the legend: a little taller, so that both plot areas are about the same height.
+  for (auto [chart, stretch] : {std::pair{impl_->pitch, 6}, std::pair{impl_->roll, 5}}) {
+    auto* view = new QChartView(chart, this);
+    view->setRenderHint(QPainter::Antialiasing);
+    layout->addWidget(view, stretch);
+    // Queued: after the layout pass that moved the plot area. Converges in one step (alignPlotAreas).
+    connect(chart, &QChart::plotAreaChanged, this, &ProfileChart::alignPlotAreas, Qt::QueuedConnection);
+  }
+  setProfiles({});
+}
+
+ProfileChart::~ProfileChart() = default;
+
+const std::vector<ProfileSeries>& ProfileChart::profiles() const { return impl_->profiles; }
+
+void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles) {
+  impl_->profiles = profiles;
+  QChart* charts[] = {impl_->pitch, impl_->roll};
+  for (QChart* chart : charts) chart->removeAllSeries();
+
+  Range x, y[2];
+  for (std::size_t k = 0; k < profiles.size(); ++k) {
+    const ProfileSeries& profile = profiles[k];
+    const QColor color = profile.color.isValid() ? profile.color : QColor(kPalette[k % kPalette.size()]);
+    const Qt::PenStyle measured_style = profile.dashed ? Qt::DashLine : Qt::SolidLine;
+    const Qt::PenStyle model_style = profile.dashed ? Qt::DotLine : Qt::DashLine;
+    const QString model_name = profile.name + QStringLiteral(" (model)");
+    for (int q = 0; q < 2; ++q) {
+      const auto measured = [q](const TerrainProfileSample& s) { return q == 0 ? s.pitch_deg : s.roll_deg; };
+      const auto model = [q](const TerrainProfileSample& s) { return q == 0 ? s.model_pitch_deg : s.model_roll_deg; };
+      QLineSeries* line = makeLine(profile.name, color, measured_style);
+      for (const TerrainProfileSample& s : profile.samples) {
+        line->append(s.distance_m, measured(s));
+        x.add(s.distance_m);
+        y[q].add(measured(s));
+      }
+      addSeries(charts[q], line, true);
+      // The prediction, one line per stretch the model covered; the first carries the legend entry.
+      QLineSeries* stretch = nullptr;
+      bool first_stretch = true;
+      for (const TerrainProfileSample& s : profile.samples) {
+        const std::optional<double> value = model(s);
+        if (!value) {
+          stretch = nullptr;
+          continue;
+        }
+        if (!stretch) {
+          stretch = makeLine(model_name, color, model_style);
+          addSeries(charts[q], stretch, first_stretch);
+          first_stretch = false;
+        }
+        stretch->append(s.distance_m, *value);
+        y[q].add(*value);
+      }
+    }
+  }
+
+  // Distance exactly over the data (from 0 for a run from its start), ticks at round distances.
+  const double x_lo = x.empty() ? 0.0 : std::min(0.0, x.lo);
+  const double x_hi = x.empty() ? 1.0 : std::max(x.hi, x_lo + 1e-3);
+  for (int q = 0; q < 2; ++q) {
+    setAxisRange(xAxis(charts[q]), x_lo, x_hi);
+    fitY(yAxis(charts[q]), y[q]);
+  }
+}
+
+void ProfileChart::alignPlotAreas() {
+  // Each chart places its plot area after its own y labels, which differ in width. Both get the left edge of
+  // the wider one: the narrower chart's left margin grows by the difference. A chart's natural left edge (at
+  // the base margin) is its plot area's left minus the extra margin it has now, so one pass settles it, and
+  // the pass after the relayout changes nothing (no plotAreaChanged, no further pass).
+  QChart* charts[] = {impl_->pitch, impl_->roll};
+  double natural[2], target = 0.0;
+  for (int k = 0; k < 2; ++k) {
+    natural[k] = charts[k]->plotArea().left() - (charts[k]->margins().left() - kMargins.left());
+    target = std::max(target, natural[k]);
+  }
+  for (int k = 0; k < 2; ++k) {
+    QMargins margins = kMargins;
+    margins.setLeft(kMargins.left() + static_cast<int>(std::lround(target - natural[k])));
+    if (margins != charts[k]->margins()) charts[k]->setMargins(margins);
+  }
+}
+
+Status ProfileChart::saveImage(const std::filesystem::path& png, QSize size) const {
+  if (size.isEmpty())
+    throw std::invalid_argument("ProfileChart::saveImage: empty size " + std::to_string(size.width()) + " x " +
+                                std::to_string(size.height()));
+  // A copy off screen: the widget on screen keeps its size.
+  ProfileChart offscreen;
+  offscreen.setProfiles(impl_->profiles);
+  offscreen.setAttribute(Qt::WA_DontShowOnScreen);
+  offscreen.resize(size);
+  offscreen.show();
+  // Layout, the queued alignment of the plot areas, and the relayout it causes.
+  for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
+
+  QImage image(size, QImage::Format_RGB32);
+  image.fill(Qt::white);
+  offscreen.render(&image);
+
+  QByteArray bytes;
+  QBuffer buffer(&bytes);
+  if (!buffer.open(QIODevice::WriteOnly) || !image.save(&buffer, "PNG"))
+    return Error(png.string() + ": cannot encode the profile chart as PNG");
+  return writeFileAtomically(png, std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size())));
+}
+
+}  // namespace tilam::widgets

@@ -1,0 +1,512 @@
+#include "tilam/widgets/scenes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+#include "tilam/core/pipeline/evaluation.h"
+#include "tilam/core/terrain/paper_terrain_model.h"
+#include "tilam/core/terrain/surface_terrain_model.h"
+
+namespace tilam::widgets {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+constexpr double kSlopeRangeDeg = 20.0;  // slope colours span 0..20 deg in every terrain view (comparable)
+
+std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
+  char buffer[256];
+  std::snprintf(buffer, sizeof(buffer), fmt, a, b, c, d);
+  return buffer;
+}
+
+std::string methodName(LocalizationMethod method) {
+  switch (method) {
+    case LocalizationMethod::Tilam:
+      return "TILAM";
+    case LocalizationMethod::IcpSlam:
+      return "ICP-SLAM";
+    case LocalizationMethod::Odometry:
+      return "odometry";
+  }
+  return "?";
+}
+
+Rgb methodColor(LocalizationMethod method) {
+  switch (method) {
+    case LocalizationMethod::Tilam:
+      return palette::kTilam;
+    case LocalizationMethod::IcpSlam:
+      return palette::kIcpSlam;
+    case LocalizationMethod::Odometry:
+      return palette::kOdometry;
+  }
+  return palette::kUnknown;
+}
+
+// Trajectory positions at least `step_m` apart (and the last one).
+std::vector<Eigen::Vector3d> pathPoints(const Trajectory& trajectory, double step_m = 0.05) {
+  std::vector<Eigen::Vector3d> out;
+  for (const StampedPose& p : trajectory) {
+    const Eigen::Vector3d x = p.T_W_B.translation();
+    if (out.empty() || (x - out.back()).norm() >= step_m) out.push_back(x);
+  }
+  if (!trajectory.empty() && out.back() != trajectory.back().T_W_B.translation())
+    out.push_back(trajectory.back().T_W_B.translation());
+  return out;
+}
+
+PointCloud withLabel(const PointCloud& cloud, PointLabel wanted) {
+  PointCloud out;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (cloud.label[i] != wanted) continue;
+    out.points.push_back(cloud.points[i]);
+    if (cloud.hasIntensity()) out.intensity.push_back(cloud.intensity[i]);
+    if (cloud.hasLine()) out.line.push_back(cloud.line[i]);
+    out.label.push_back(wanted);
+  }
+  return out;
+}
+
+std::size_t countLabel(const std::vector<PointLabel>& labels, PointLabel wanted) {
+  return static_cast<std::size_t>(std::count(labels.begin(), labels.end(), wanted));
+}
+
+std::string thousands(std::size_t n) {
+  std::string digits = std::to_string(n), out;
+  for (std::size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) out += ',';
+    out += digits[i];
+  }
+  return out;
+}
+
+PolylineLayer trajectoryLayer(LocalizationMethod method, const Trajectory& trajectory, const std::string& legend) {
+  PolylineLayer line;
+  line.name = std::string("trajectory ") + toString(method);
+  line.legend = legend;
+  line.points = pathPoints(trajectory);
+  line.color = methodColor(method);
+  line.dashed = method != LocalizationMethod::Tilam;
+  return line;
+}
+
+MarkerLayer markerLayer(const std::vector<Marker>& markers) {
+  MarkerLayer layer;
+  layer.name = "markers";
+  layer.legend = "ground-truth markers";
+  for (const Marker& m : markers) layer.points.push_back(m.position_W);
+  return layer;
+}
+
+SurfaceLayer surfaceOf(const SurfaceTerrainModel& model) {
+  const SurfaceTerrainGrid& grid = model.grid();
+  const std::vector<double> slopes = model.nodeSlopesDeg();
+  SurfaceLayer layer;
+  layer.vertices.reserve(grid.size());
+  for (int j = 0; j < grid.ny; ++j) {
+    for (int i = 0; i < grid.nx; ++i) {
+      const Eigen::Vector2d xy = grid.nodePosition(i, j);
+      layer.vertices.emplace_back(xy.x(), xy.y(), grid.height_m[grid.index(i, j)]);
+      layer.values.push_back(slopes[grid.index(i, j)]);
+    }
+  }
+  const auto covered = [&](int i, int j) { return grid.state[grid.index(i, j)] != TerrainNodeState::Uncovered; };
+  for (int j = 0; j + 1 < grid.ny; ++j) {
+    for (int i = 0; i + 1 < grid.nx; ++i) {
+      if (!covered(i, j) || !covered(i + 1, j) || !covered(i, j + 1) || !covered(i + 1, j + 1)) continue;
+      const int a = static_cast<int>(grid.index(i, j)), b = static_cast<int>(grid.index(i + 1, j));
+      const int c = static_cast<int>(grid.index(i + 1, j + 1)), d = static_cast<int>(grid.index(i, j + 1));
+      layer.triangles.push_back({a, b, c});
+      layer.triangles.push_back({a, c, d});
+    }
+  }
+  return layer;
+}
+
+SurfaceLayer surfaceOf(const PaperTerrainModel& model) {
+  SurfaceLayer layer;
+  for (const PaperTriangle& t : model.triangles()) {
+    const Eigen::Vector3d n = (t.A_W - t.B_W).cross(t.C_W - t.B_W);
+    const double slope_deg = n.norm() > 0.0 ? std::acos(std::min(1.0, std::abs(n.z()) / n.norm())) * kRadToDeg : 0.0;
+    const int base = static_cast<int>(layer.vertices.size());
+    for (const Eigen::Vector3d* v : {&t.A_W, &t.B_W, &t.C_W}) {
+      layer.vertices.push_back(*v);
+      layer.values.push_back(slope_deg);
+    }
+    layer.triangles.push_back({base, base + 1, base + 2});
+  }
+  return layer;
+}
+
+const PipelineResult& runOf(const MethodRuns& runs, LocalizationMethod method) {
+  auto it = runs.find(method);
+  if (it == runs.end() || !it->second)
+    throw std::invalid_argument(std::string("buildView: no run of ") + toString(method) + " (see methodsForView)");
+  return *it->second;
+}
+
+}  // namespace
+
+const char* toString(ViewKind view) {
+  switch (view) {
+    case ViewKind::Scan:
+      return "scan";
+    case ViewKind::Ground:
+      return "ground";
+    case ViewKind::Terrain:
+      return "terrain";
+    case ViewKind::Trajectory:
+      return "trajectory";
+    case ViewKind::Merge:
+      return "merge";
+    case ViewKind::Map:
+      return "map";
+  }
+  return "?";
+}
+
+std::optional<ViewKind> viewKindFromString(const std::string& name) {
+  for (ViewKind v :
+       {ViewKind::Scan, ViewKind::Ground, ViewKind::Terrain, ViewKind::Trajectory, ViewKind::Merge, ViewKind::Map})
+    if (name == toString(v)) return v;
+  return std::nullopt;
+}
+
+Scene scanScene(const PointCloud& scan_W, int scan_index, ColorMode mode, const std::vector<PointLabel>& truth) {
+  Scene scene;
+  CloudLayer layer;
+  layer.name = "scan";
+  layer.legend = "scan " + std::to_string(scan_index);
+  layer.cloud = scan_W;
+  layer.color_mode = mode;
+  scene.title = "Scan " + std::to_string(scan_index) + ": " + thousands(scan_W.size()) + " points";
+  if (scan_W.hasLabel()) {
+    scene.notes.push_back("ground split: " + thousands(countLabel(scan_W.label, PointLabel::Ground)) + " ground, " +
+                          thousands(countLabel(scan_W.label, PointLabel::NonGround)) + " non-ground");
+    if (truth.size() == scan_W.size()) {
+      const GroundScore score = scoreGround(scan_W.label, truth);
+      if (score.scored > 0)
+        scene.notes.push_back(
+            format("against the true classes: precision %.3f, recall %.3f", score.precision, score.recall));
+    }
+  }
+  scene.clouds.push_back(std::move(layer));
+  return scene;
+}
+
+Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path) {
+  Scene scene;
+  SurfaceLayer surface = snapshot.surface ? surfaceOf(*snapshot.surface) : surfaceOf(*snapshot.paper);
+  surface.name = "terrain";
+  surface.legend = "terrain model";
+  surface.value_title = "slope (deg)";
+  surface.value_min = 0.0;
+  surface.value_max = kSlopeRangeDeg;
+  double max_slope = 0.0;
+  for (double v : surface.values) max_slope = std::max(max_slope, v);
+  scene.title = "Terrain model of scan " + std::to_string(snapshot.scan_index) + " (" +
+                std::string(snapshot.surface ? "surface" : "paper") + " model)";
+  if (snapshot.surface) {
+    const SurfaceTerrainGrid& grid = snapshot.surface->grid();
+    scene.notes.push_back(format("%.0f x %.0f nodes of %.2f m, ", grid.nx, grid.ny, grid.cell_size_m) +
+                          format("steepest %.1f deg", max_slope));
+  } else {
+    scene.notes.push_back(std::to_string(snapshot.paper->triangles().size()) + " triangles along the planned path, " +
+                          format("steepest %.1f deg", max_slope));
+  }
+  scene.surfaces.push_back(std::move(surface));
+  if (!ground_W.empty()) {
+    CloudLayer points;
+    points.name = "ground points";
+    points.legend = "ground points";
+    points.cloud = ground_W;
+    points.color_mode = ColorMode::Fixed;
+    points.color = Rgb{235, 235, 235};
+    points.point_size_px = 1.0f;
+    scene.clouds.push_back(std::move(points));
+  }
+  if (!path.empty()) {
+    PolylineLayer line = trajectoryLayer(LocalizationMethod::Tilam, path, "path");
+    line.name = "path";
+    line.color = Rgb{255, 255, 255};
+    for (auto& p : line.points) p.z() += 0.05;  // above the surface it was fitted under
+    scene.path = line.points;
+    scene.polylines.push_back(std::move(line));
+  }
+  return scene;
+}
+
+Scene trajectoryScene(const Session& session, const MethodRuns& runs) {
+  Scene scene;
+  scene.title = "Trajectories of session " + session.manifest.name;
+  scene.camera = CameraPreset::Top;
+  scene.frame_path_only = true;
+  for (const auto& [method, run] : runs) {
+    std::string legend = methodName(method);
+    if (!session.markers.empty()) {
+      const MarkerErrors e = markerErrors(run->trajectory, session.markers);
+      if (e.num_scored > 0) {
+        legend += format(": mean marker error %.3f m", e.d.mean_m);
+        scene.notes.push_back(methodName(method) + format(": mean %.3f m, max %.3f m at %.0f markers", e.d.mean_m,
+                                                          e.d.max_abs_m, static_cast<double>(e.num_scored)));
+      }
+    }
+    scene.polylines.push_back(trajectoryLayer(method, run->trajectory, legend));
+  }
+  if (!session.ground_truth.empty()) {
+    PolylineLayer truth;
+    truth.name = "ground truth";
+    truth.legend = "ground truth";
+    truth.points = pathPoints(session.ground_truth);
+    truth.color = palette::kGroundTruth;
+    truth.radius_m = 0.012;
+    scene.path = truth.points;
+    scene.polylines.push_back(std::move(truth));
+  }
+  if (!session.markers.empty()) scene.markers.push_back(markerLayer(session.markers));
+  const auto context = runs.count(LocalizationMethod::Tilam) ? runs.at(LocalizationMethod::Tilam)
+                                                             : (runs.empty() ? nullptr : runs.begin()->second);
+  if (context && context->map_W.hasLabel()) {
+    CloudLayer trees;
+    trees.name = "map non-ground";
+    trees.legend = "map: non-ground points";
+    trees.cloud = withLabel(context->map_W, PointLabel::NonGround);
+    trees.color_mode = ColorMode::Fixed;
+    trees.color = Rgb{150, 75, 70};
+    trees.point_size_px = 1.0f;
+    scene.clouds.push_back(std::move(trees));
+  }
+  return scene;
+}
+
+std::vector<Scene> mergeScenes(const MergeProposal& proposal) {
+  const RegistrationResult& r = proposal.registration;
+  const std::string target = proposal.target_scan < 0 ? "the map" : "scan " + std::to_string(proposal.target_scan);
+  const auto side = [&](const PointCloud& source_W, const std::string& title) {
+    Scene scene;
+    scene.title = title;
+    CloudLayer t;
+    t.name = "target";
+    t.legend = target;
+    t.cloud = withLabel(proposal.target_W, PointLabel::NonGround);
+    t.color_mode = ColorMode::Fixed;
+    t.color = palette::kMergeTarget;
+    CloudLayer s;
+    s.name = "source";
+    s.legend = "scan " + std::to_string(proposal.source_scan);
+    s.cloud = withLabel(source_W, PointLabel::NonGround);
+    s.color_mode = ColorMode::Fixed;
+    s.color = palette::kMergeSource;
+    scene.clouds.push_back(std::move(t));
+    scene.clouds.push_back(std::move(s));
+    return scene;
+  };
+  Scene before =
+      side(proposal.source_before_W, "Before ICP: scan " + std::to_string(proposal.source_scan) + " and " + target);
+  before.notes.push_back("non-ground points, what ICP aligns");
+  Scene after = side(proposal.source_after_W, "After ICP");
+  after.notes.push_back(std::string(r.converged ? "converged" : "not converged") + ", " + std::to_string(r.iterations) +
+                        " iterations");
+  after.notes.push_back(format("RMS %.3f m, inliers %.1f %%", r.rms_m, 100.0 * r.inlier_ratio));
+  const Eigen::Isometry3d delta = proposal.T_W_B_before.inverse() * proposal.T_W_B_after;
+  const double angle_deg = Eigen::AngleAxisd(delta.rotation()).angle() * kRadToDeg;
+  after.notes.push_back(format("correction %.3f m, %.2f deg", delta.translation().norm(), angle_deg));
+  after.notes.push_back(r.accepted ? "quality gate: accepted" : "quality gate: rejected (" + r.rejection_reason + ")");
+  before.show_legend = false;
+  return {std::move(before), std::move(after)};
+}
+
+Scene mapScene(const PipelineResult& run, LocalizationMethod method, const std::vector<Marker>& markers,
+               ColorMode mode) {
+  Scene scene;
+  std::size_t merged = 0;
+  for (const ScanOutcome& s : run.scans) merged += s.merged;
+  scene.title = "Global map of " + methodName(method) + ": " + thousands(run.map_W.size()) + " points from " +
+                std::to_string(merged) + " scans";
+  CloudLayer map;
+  map.name = "map";
+  map.legend = "map";
+  map.cloud = run.map_W;
+  map.color_mode = mode;
+  scene.clouds.push_back(std::move(map));
+  PolylineLayer line = trajectoryLayer(method, run.trajectory, methodName(method) + " trajectory");
+  line.color = Rgb{255, 255, 255};
+  line.dashed = false;
+  scene.path = line.points;
+  scene.polylines.push_back(std::move(line));
+  if (!markers.empty()) scene.markers.push_back(markerLayer(markers));
+  return scene;
+}
+
+Scene interactiveMapScene(const MapBuilder& builder, ColorMode mode) {
+  Scene scene;
+  const std::vector<int>& merged = builder.mergedScans();
+  scene.title = "Interactive map: " + thousands(builder.map().size()) + " points from " +
+                std::to_string(merged.size()) + " of " + std::to_string(builder.numScans()) + " scans";
+  std::string list;
+  for (int i : merged) list += (list.empty() ? "" : ", ") + std::to_string(i);
+  scene.notes.push_back("merged: " + list + "; " + std::to_string(builder.undoDepth()) + " merges to undo");
+  CloudLayer map;
+  map.name = "map";
+  map.legend = "map";
+  map.cloud = builder.map();
+  map.color_mode = mode;
+  scene.clouds.push_back(std::move(map));
+  PolylineLayer poses;
+  poses.name = "scan poses";
+  poses.legend = "merged scan poses";
+  std::vector<int> order = merged;
+  std::sort(order.begin(), order.end());
+  for (int i : order) poses.points.push_back(builder.pose(i).translation() + Eigen::Vector3d(0, 0, 0.05));
+  poses.color = Rgb{255, 255, 255};
+  MarkerLayer crosses;
+  crosses.name = "scan positions";
+  crosses.points = poses.points;
+  crosses.color = palette::kMergeSource;
+  scene.path = poses.points;
+  scene.polylines.push_back(std::move(poses));
+  scene.markers.push_back(std::move(crosses));
+  return scene;
+}
+
+std::vector<LocalizationMethod> methodsForView(const InspectorDocument& document, const ViewRequest& request) {
+  if (!document.isSession()) return {};
+  switch (request.view) {
+    case ViewKind::Scan:
+    case ViewKind::Ground:
+      if (document.session->manifest.has_ground_truth) return {};
+      return {request.method};
+    case ViewKind::Trajectory:
+      return {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry};
+    case ViewKind::Terrain:
+    case ViewKind::Merge:
+    case ViewKind::Map:
+      return {request.method};
+  }
+  return {};
+}
+
+MergeStart mergeStart(const Session& session, const PipelineResult& run, int merged_below) {
+  MergeStart start;
+  const std::size_t n = session.scans.size();
+  start.T_W_B.resize(n, Eigen::Isometry3d::Identity());
+  std::vector<const ScanOutcome*> outcome(n, nullptr);
+  for (const ScanOutcome& s : run.scans)
+    if (s.scan_index >= 0 && static_cast<std::size_t>(s.scan_index) < n) outcome[s.scan_index] = &s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const ScanRecord& record = session.manifest.scans[i];
+    if (outcome[i] && outcome[i]->used) {
+      start.T_W_B[i] = outcome[i]->T_W_B_prior;
+    } else if (auto T = interpolatePose(run.trajectory, record.t_s + record.duration_s)) {
+      start.T_W_B[i] = *T;
+    } else if (!run.trajectory.empty()) {
+      start.T_W_B[i] = run.trajectory.back().T_W_B;
+    }
+  }
+  for (const ScanOutcome& s : run.scans) {
+    if (!s.merged || s.scan_index >= merged_below) continue;
+    start.T_W_B[s.scan_index] = s.T_W_B;
+    start.merged.push_back(s.scan_index);
+  }
+  return start;
+}
+
+Result<std::vector<Scene>> buildView(const InspectorDocument& document, const MethodRuns& runs,
+                                     const ViewRequest& request, const PipelineSettings& settings,
+                                     const ProgressCallback& progress) {
+  const std::string where = document.path.string() + ": --view " + toString(request.view);
+  if (!document.isSession() && (request.view == ViewKind::Trajectory || request.view == ViewKind::Merge))
+    return Error(where + " needs a session directory (a single cloud has no trajectory and nothing to merge)");
+  if (request.scan >= static_cast<int>(document.numScans()))
+    return Error(where + ": no scan " + std::to_string(request.scan) + " (there are " +
+                 std::to_string(document.numScans()) + ")");
+  const PipelineResult* run = nullptr;
+  if (auto it = runs.find(request.method); it != runs.end()) run = it->second.get();
+
+  switch (request.view) {
+    case ViewKind::Scan:
+    case ViewKind::Ground: {
+      const int index = std::max(request.scan, 0);
+      Result<PointCloud> scan = classifiedScan(document, static_cast<std::size_t>(index), settings.ground, run);
+      if (!scan) return scan.error();
+      const std::vector<PointLabel> truth =
+          document.isSession() ? document.session->scans[index].cloud_L.label : std::vector<PointLabel>{};
+      const ColorMode fallback = request.view == ViewKind::Ground ? ColorMode::Class : ColorMode::Height;
+      Scene scene = scanScene(*scan, index, request.color.value_or(fallback), truth);
+      if (!document.isSession()) scene.title = document.description;
+      if (request.view == ViewKind::Ground) scene.title = "Ground separation, " + scene.title;
+      return std::vector<Scene>{std::move(scene)};
+    }
+    case ViewKind::Terrain: {
+      if (!document.isSession()) {
+        PointCloud ground = withLabel(document.cloud, PointLabel::Ground);
+        Result<SurfaceTerrainModel> model = SurfaceTerrainModel::build(ground, RobotGeometry{}, settings.surface);
+        if (!model) return model.error().withContext(where);
+        TerrainSnapshot snapshot;
+        snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(*model));
+        Scene scene = terrainScene(snapshot, ground, {});
+        scene.title = "Terrain model of " + document.path.filename().string();
+        return std::vector<Scene>{std::move(scene)};
+      }
+      const PipelineResult& r = runOf(runs, request.method);
+      if (r.terrain_models.empty())
+        return Error(where + ": the " + toString(request.method) + " run built no terrain model");
+      // The model of the requested scan, or the last one fitted at or before it.
+      const TerrainSnapshot* snapshot = &r.terrain_models.front();
+      for (const TerrainSnapshot& t : r.terrain_models)
+        if (request.scan < 0 ? t.scan_index == snapshot->scan_index : t.scan_index <= request.scan) snapshot = &t;
+      Result<PointCloud> scan = classifiedScan(document, snapshot->scan_index, settings.ground, &r);
+      if (!scan) return scan.error();
+      return std::vector<Scene>{terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory)};
+    }
+    case ViewKind::Trajectory: {
+      MethodRuns shown;
+      for (LocalizationMethod m : methodsForView(document, request)) shown[m] = runs.count(m) ? runs.at(m) : nullptr;
+      for (const auto& [m, r] : shown) runOf(runs, m);
+      return std::vector<Scene>{trajectoryScene(*document.session, shown)};
+    }
+    case ViewKind::Merge: {
+      const PipelineResult& r = runOf(runs, request.method);
+      int source = request.scan;
+      if (source < 0) {
+        for (const ScanOutcome& s : r.scans)
+          if (s.used && s.registration && source < 0) source = s.scan_index;
+        if (source < 0) source = document.numScans() > 1 ? 1 : 0;
+      }
+      if (source == 0) return Error(where + ": scan 0 starts the map; choose --scan 1 or later");
+      const MergeStart start = mergeStart(*document.session, r, source);
+      if (start.merged.empty())
+        return Error(where + ": no scan before scan " + std::to_string(source) + " is in the map");
+      MapBuilderSettings builder_settings;
+      builder_settings.ground = settings.ground;
+      builder_settings.registration = settings.registration;
+      builder_settings.map_voxel_m = settings.map_voxel_m;
+      Result<MapBuilder> builder =
+          MapBuilder::create(document.session, start.T_W_B, start.merged, builder_settings, progress);
+      if (!builder) return builder.error().withContext(where);
+      Result<MergeProposal> proposal = builder->propose(source, -1, progress);
+      if (!proposal) return proposal.error().withContext(where);
+      return mergeScenes(*proposal);
+    }
+    case ViewKind::Map: {
+      if (!document.isSession()) {
+        Scene scene;
+        scene.title = document.description;
+        CloudLayer layer;
+        layer.name = "map";
+        layer.legend = "cloud";
+        layer.cloud = document.cloud;
+        layer.color_mode = request.color.value_or(ColorMode::Class);
+        scene.clouds.push_back(std::move(layer));
+        return std::vector<Scene>{std::move(scene)};
+      }
+      const PipelineResult& r = runOf(runs, request.method);
+      return std::vector<Scene>{
+          mapScene(r, request.method, document.session->markers, request.color.value_or(ColorMode::Class))};
+    }
+  }
+  return Error(where + ": unknown view");
+}
+
+}  // namespace tilam::widgets
