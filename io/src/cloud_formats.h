@@ -2,6 +2,7 @@
 // Internal per-format readers and writers behind cloud_readers.h, and the non-finite point policy they
 // share. Not installed; not part of the public API.
 
+#include <cmath>
 #include <string>
 #include <string_view>
 
@@ -10,11 +11,20 @@
 
 namespace tilam::io_detail {
 
+/// keepFinite for a point that is not finite.
+Result<bool> keepNonFinite(const Eigen::Vector3d& p, const float* intensity, const CloudReadOptions& options,
+                           LoadedCloud& out, const std::string& place);
+
 /// Applies CloudReadOptions::skip_non_finite to one point. Returns true when the point is finite and
 /// must be kept; false when it is non-finite and skipped (counted in `out`); an Error (prefixed by
-/// `place`, e.g. "a.csv:12: point 10: ") when it is non-finite and skipping is off.
+/// place(), e.g. "a.csv:12: point 10: ") when it is non-finite and skipping is off. `place` is called only
+/// then: formatting it for every point of a 10-million-point file costs seconds.
+template <class Place>
 Result<bool> keepFinite(const Eigen::Vector3d& p, const float* intensity, const CloudReadOptions& options,
-                        LoadedCloud& out, const std::string& place);
+                        LoadedCloud& out, const Place& place) {
+  if (p.allFinite() && (intensity == nullptr || std::isfinite(*intensity))) return true;
+  return keepNonFinite(p, intensity, options, out, place());
+}
 
 // Each parser fills `out.cloud`, `out.num_records` and the skip counts; the caller sets `format` and checks
 // for an empty result.

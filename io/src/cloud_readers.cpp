@@ -78,9 +78,8 @@ Status CloudReadOptions::validate() const {
   return Status::ok();
 }
 
-Result<bool> io_detail::keepFinite(const Eigen::Vector3d& p, const float* intensity, const CloudReadOptions& options,
-                                   LoadedCloud& out, const std::string& place) {
-  if (p.allFinite() && (intensity == nullptr || std::isfinite(*intensity))) return true;
+Result<bool> io_detail::keepNonFinite(const Eigen::Vector3d& p, const float* intensity, const CloudReadOptions& options,
+                                      LoadedCloud& out, const std::string& place) {
   if (options.skip_non_finite) {
     ++out.num_skipped_non_finite;
     return false;
@@ -210,7 +209,8 @@ Status io_detail::parsePcdCloud(std::string_view bytes, std::string_view source,
       if (std::isfinite(v) && !std::isfinite(value))
         return Error(pcdPlace(source, h, c, i, **intensity) + "intensity " + number(v) + " does not fit a float");
     }
-    auto keep = keepFinite(p, *intensity ? &value : nullptr, options, out, pcdPlace(source, h, c, i, *xyz[0]));
+    auto keep =
+        keepFinite(p, *intensity ? &value : nullptr, options, out, [&] { return pcdPlace(source, h, c, i, *xyz[0]); });
     if (!keep) return keep.error();
     if (!*keep) continue;
     cloud.points.push_back(p);
@@ -256,9 +256,9 @@ Status io_detail::parseKittiCloud(std::string_view bytes, std::string_view sourc
     float v[4];
     std::memcpy(v, bytes.data() + i * kRecord, sizeof(v));
     const Eigen::Vector3d p(v[0], v[1], v[2]);
-    auto keep = keepFinite(
-        p, &v[3], options, out,
-        std::string(source) + ": byte " + std::to_string(i * kRecord) + ": point " + std::to_string(i) + ": ");
+    auto keep = keepFinite(p, &v[3], options, out, [&] {
+      return std::string(source) + ": byte " + std::to_string(i * kRecord) + ": point " + std::to_string(i) + ": ";
+    });
     if (!keep) return keep.error();
     if (!*keep) continue;
     out.cloud.points.push_back(p);

@@ -121,7 +121,7 @@ Status io_detail::parseTextCloud(std::string_view bytes, std::string_view source
     if (with_intensity && std::isfinite(v[3]) && !std::isfinite(intensity))
       return Error(here + "column '" + name[3] + "': " + quoted(fields[column[3]]) + " does not fit a float");
     auto keep = keepFinite(p, with_intensity ? &intensity : nullptr, options, out,
-                           here + "point " + std::to_string(point) + ": ");
+                           [&] { return here + "point " + std::to_string(point) + ": "; });
     ++point;
     if (!keep) return keep.error();
     if (*keep) {
@@ -202,7 +202,7 @@ Status io_detail::parseUosCloud(std::string_view bytes, std::string_view source,
       v[c] = *value;
     }
     const Eigen::Vector3d p_cm(v[0], v[1], v[2]);
-    auto keep = keepFinite(p_cm, nullptr, options, out, here + "point " + std::to_string(point) + ": ");
+    auto keep = keepFinite(p_cm, nullptr, options, out, [&] { return here + "point " + std::to_string(point) + ": "; });
     ++point;
     if (!keep) return keep.error();
     if (!*keep) continue;

@@ -282,12 +282,14 @@ struct VertexRoles {
 };
 
 // Builds the cloud from the decoded x y z (intensity) of vertex i.
+// `place` is called for an error message only.
+template <class Place>
 Status addVertex(const double* v, bool with_intensity, const CloudReadOptions& options, LoadedCloud& out,
-                 const std::string& place) {
+                 const Place& place) {
   const Eigen::Vector3d p(v[0], v[1], v[2]);
   const float intensity = static_cast<float>(v[3]);
   if (with_intensity && std::isfinite(v[3]) && !std::isfinite(intensity))
-    return Error(place + "intensity " + std::to_string(v[3]) + " does not fit a float");
+    return Error(place() + "intensity " + std::to_string(v[3]) + " does not fit a float");
   auto keep = keepFinite(p, with_intensity ? &intensity : nullptr, options, out, place);
   if (!keep) return keep.error();
   if (*keep) {
@@ -354,7 +356,7 @@ Status readAsciiVertices(std::string_view bytes, std::string_view source, const 
     }
     if (k != tokens.size())
       return Error(here + "expected " + std::to_string(k) + " values, found " + std::to_string(tokens.size()));
-    TILAM_RETURN_IF_ERROR(addVertex(v, with_intensity, options, out, here));
+    TILAM_RETURN_IF_ERROR(addVertex(v, with_intensity, options, out, [&] { return here; }));
   }
   return Status::ok();
 }
@@ -453,8 +455,9 @@ Status readBinaryData(std::string_view bytes, std::string_view source, const Ply
       v[c] = readBinary(bytes.data() + at_prop(roles.xyz[c]), ve.properties[roles.xyz[c]].type, swap);
     if (with_intensity)
       v[3] = readBinary(bytes.data() + at_prop(*roles.intensity), ve.properties[*roles.intensity].type, swap);
-    TILAM_RETURN_IF_ERROR(addVertex(v, with_intensity, options, out,
-                                    src + ": byte " + std::to_string(start) + ": vertex " + std::to_string(i) + ": "));
+    TILAM_RETURN_IF_ERROR(addVertex(v, with_intensity, options, out, [&] {
+      return src + ": byte " + std::to_string(start) + ": vertex " + std::to_string(i) + ": ";
+    }));
   }
   return Status::ok();
 }
