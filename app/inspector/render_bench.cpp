@@ -91,29 +91,40 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   j["size"] = std::to_string(width) + "x" + std::to_string(height);
   j["file_bytes"] = fs::file_size(pcd);
 
-  const Clock::time_point t0 = Clock::now();
-  Result<widgets::InspectorDocument> doc = widgets::openDocument(pcd);
-  if (!doc) {
-    std::cerr << "tilam-inspector: " << doc.message() << '\n';
-    return 1;
-  }
-  j["open_s"] = since(t0);  // read (the classes come from the file's `ground` field)
+  // The window is up before the file is opened, as in the inspector.
   widgets::SceneView view;
   view.setFixedSize(width, height);
   view.show();
   QApplication::processEvents();
-  view.setCloud(doc->cloud, widgets::ColorMode::Class);  // VTK arrays, then the first (decimated) frame
-  const double first_s = since(t0);
-  j["scene_build_s"] = view.lastTimings().build_s;
-  j["first_frame_render_s"] = view.lastTimings().first_frame_s;
-  j["first_frame_decimated"] = view.showsDecimatedCopy();
-  j["first_frame_total_s"] = first_s;  // from opening the file
-  // The full resolution follows from the event loop.
-  const Clock::time_point t2 = Clock::now();
-  while (view.showsDecimatedCopy() && since(t2) < 60.0) QApplication::processEvents();
-  view.renderNow();
-  j["full_frame_total_s"] = since(t0);
-  j["full_frame_after_first_s"] = since(t2);
+  // Three times (medians): open the file, build the scene, draw the first frame; then the full resolution.
+  std::vector<double> open_s, build_s, render_s, first_s, full_s;
+  bool decimated = false;
+  for (int repeat = 0; repeat < 3; ++repeat) {
+    const Clock::time_point t0 = Clock::now();
+    Result<widgets::InspectorDocument> doc = widgets::openDocument(pcd);
+    if (!doc) {
+      std::cerr << "tilam-inspector: " << doc.message() << '\n';
+      return 1;
+    }
+    open_s.push_back(since(t0));  // read (the classes come from the file's `ground` field)
+    view.setCloud(std::move(doc->cloud), widgets::ColorMode::Class);  // VTK arrays, the first (decimated) frame
+    first_s.push_back(since(t0));
+    build_s.push_back(view.lastTimings().build_s);
+    render_s.push_back(view.lastTimings().first_frame_s);
+    decimated = view.showsDecimatedCopy();
+    // The full resolution follows from the event loop.
+    const Clock::time_point t1 = Clock::now();
+    while (view.showsDecimatedCopy() && since(t1) < 120.0) QApplication::processEvents();
+    view.renderNow();
+    full_s.push_back(since(t0));
+  }
+  j["repeats"] = 3;
+  j["open_median_s"] = median(open_s);
+  j["scene_build_median_s"] = median(build_s);
+  j["first_frame_render_median_s"] = median(render_s);
+  j["first_frame_decimated"] = decimated;
+  j["first_frame_total_median_s"] = median(first_s);  // from opening the file to the first frame on screen
+  j["full_frame_total_median_s"] = median(full_s);    // ... to the full-resolution frame
 
   std::vector<double> full, lod;
   for (int lod_on = 0; lod_on < 2; ++lod_on) {

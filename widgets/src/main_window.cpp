@@ -1,5 +1,7 @@
 #include "tilam/widgets/main_window.h"
 
+#include <algorithm>
+
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
@@ -95,6 +97,7 @@ MainWindow::MainWindow(QWidget* parent)
     parameters_->setRunEnabled(true);
     refreshMergeButtons();
     if (cancelled) log(title + tr(": cancelled"));
+    statusBar()->showMessage(cancelled ? tr("%1: cancelled").arg(title) : tr("%1: done").arg(title), 5000);
     emit taskFinished(title, cancelled);
   });
   connect(view_, &SceneView::pointPicked, this, [this](double x, double y, double z) {
@@ -148,7 +151,8 @@ void MainWindow::buildDocks() {
 
   parameters_ = new ParametersPanel;
   connect(parameters_, &ParametersPanel::rerunRequested, this, &MainWindow::rerun);
-  dock(tr("Parameters"), QStringLiteral("parameters"), parameters_, Qt::RightDockWidgetArea);
+  QDockWidget* parameters_dock =
+      dock(tr("Parameters"), QStringLiteral("parameters"), parameters_, Qt::RightDockWidgetArea);
 
   auto* merge = new QWidget;
   auto* grid = new QGridLayout(merge);
@@ -182,16 +186,18 @@ void MainWindow::buildDocks() {
   connect(reject_, &QPushButton::clicked, this, &MainWindow::rejectMerge);
   connect(undo_, &QPushButton::clicked, this, &MainWindow::undoMerge);
   QDockWidget* merge_dock = dock(tr("Merge"), QStringLiteral("merge"), merge, Qt::RightDockWidgetArea);
+  splitDockWidget(parameters_dock, merge_dock, Qt::Vertical);
 
   profile_ = new ProfileChart;
-  profile_->setMinimumHeight(220);
-  dock(tr("Pitch and roll along the path"), QStringLiteral("profile"), profile_, Qt::BottomDockWidgetArea);
+  profile_->setMinimumHeight(320);
+  QDockWidget* profile_dock =
+      dock(tr("Pitch and roll along the path"), QStringLiteral("profile"), profile_, Qt::BottomDockWidgetArea);
   log_ = new QPlainTextEdit;
   log_->setReadOnly(true);
   log_->setMaximumBlockCount(2000);
   QDockWidget* log_dock = dock(tr("Log"), QStringLiteral("log"), log_, Qt::BottomDockWidgetArea);
-  tabifyDockWidget(merge_dock, merge_dock);
-  Q_UNUSED(log_dock);
+  resizeDocks({profile_dock, log_dock}, {900, 300}, Qt::Horizontal);
+  resizeDocks({profile_dock}, {260}, Qt::Vertical);
 
   auto* bar = addToolBar(tr("View"));
   bar->setObjectName(QStringLiteral("view-toolbar"));
@@ -341,6 +347,8 @@ void MainWindow::openPath(const QString& path) {
                 .arg(r->total_s, 0, 'f', 2));
       merge_source_->setRange(0, static_cast<int>(shared->numScans()) - 1);
       merge_target_->setRange(-1, static_cast<int>(shared->numScans()) - 1);
+      merge_target_->setValue(-1);
+      merge_source_->setValue(std::min(1, static_cast<int>(shared->numScans()) - 1));
       showView(shared->isSession() ? ViewKind::Map : ViewKind::Ground, -1);
       emit documentOpened();
     });
@@ -485,6 +493,14 @@ void MainWindow::refreshProfile(int scan) {
     s.samples = terrainProfile(r->trajectory, m == LocalizationMethod::Tilam ? model : nullptr);
     s.dashed = m != LocalizationMethod::Tilam;
     series.push_back(std::move(s));
+  }
+  if (document_ && document_->isSession() && !document_->session->ground_truth.empty()) {
+    ProfileSeries truth;
+    truth.name = tr("ground truth");
+    truth.samples = terrainProfile(document_->session->ground_truth, nullptr);
+    truth.dashed = true;
+    truth.color = QColor(90, 90, 90);
+    series.push_back(std::move(truth));
   }
   profile_->setProfiles(series);
 }

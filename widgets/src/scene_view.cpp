@@ -365,11 +365,11 @@ void SceneView::setSplitScenes(Scene left, Scene right) {
   rebuild();
 }
 
-void SceneView::setCloud(const PointCloud& cloud, ColorMode mode) {
+void SceneView::setCloud(PointCloud cloud, ColorMode mode) {
   Scene scene;
   CloudLayer layer;
   layer.name = "cloud";
-  layer.cloud = cloud;
+  layer.cloud = std::move(cloud);
   layer.color_mode = mode;
   scene.clouds.push_back(std::move(layer));
   scene.show_legend = false;

@@ -31,7 +31,7 @@ class SceneView : public QWidget {
   /// Shows `left` and `right` side by side with a shared camera (the preset of `left`).
   void setSplitScenes(Scene left, Scene right);
   /// Shows one cloud in world coordinates (convenience for a single cloud file).
-  void setCloud(const PointCloud& cloud, ColorMode mode);
+  void setCloud(PointCloud cloud, ColorMode mode);
   /// The scenes shown (one, or two when split).
   const std::vector<Scene>& scenes() const;
 
