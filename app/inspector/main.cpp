@@ -31,7 +31,7 @@ int fail(const std::string& message) {
 }
 
 struct Options {
-  std::string path, view = "map", method = "tilam", color, camera, screenshot, size = "1280x800";
+  std::string path, view = "map", method = "tilam", terrain = "surface", color, camera, screenshot, size = "1280x800";
   int scan = -1;
   std::string window_screenshot;
   std::string bench, bench_json;
@@ -39,10 +39,10 @@ struct Options {
 };
 
 // Renders one view of PATH to the screenshot file.
-int renderView(const Options& o, ViewRequest request, int width, int height) {
+int renderView(const Options& o, ViewRequest request, const PipelineSettings& base, int width, int height) {
   Result<InspectorDocument> document = openDocument(o.path);
   if (!document) return fail(document.message());
-  PipelineSettings settings;
+  PipelineSettings settings = base;
   MethodRuns runs;
   for (LocalizationMethod m : methodsForView(*document, request)) {
     settings.method = m;
@@ -102,6 +102,9 @@ int main(int argc, char** argv) {
   cli.add_option("--method", o.method,
                  "Method whose run the terrain, merge and map views show: tilam, icp-slam, odometry")
       ->capture_default_str();
+  cli.add_option("--terrain", o.terrain,
+                 "Terrain model of the runs: surface (the fitted grid) or paper (the paper's triangles, eq. 6-9)")
+      ->capture_default_str();
   cli.add_option("--color", o.color, "Point colours: class, height, intensity or scan (default: the view's own)");
   cli.add_option("--camera", o.camera, "Camera preset: 3/4, top, side or follow (default: the view's own)");
   cli.add_option("--screenshot", o.screenshot, "Render the view to this PNG file and exit");
@@ -134,6 +137,9 @@ int main(int argc, char** argv) {
   request.view = *view;
   request.scan = o.scan;
   if (Status s = fromString(o.method, request.method); !s) return (std::cerr << "--method: " << s.message() << "\n", 2);
+  PipelineSettings settings;
+  if (Status s = fromString(o.terrain, settings.terrain); !s)
+    return (std::cerr << "--terrain: " << s.message() << "\n", 2);
   if (!o.color.empty()) {
     request.color = colorModeFromString(o.color);
     if (!request.color || *request.color == ColorMode::Fixed)
@@ -159,7 +165,7 @@ int main(int argc, char** argv) {
 
   if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json);
   if (o.bench == "gui-latency") return tilam::app::runGuiLatencyBench(o.path, o.bench_json);
-  if (!o.screenshot.empty()) return renderView(o, request, width, height);
+  if (!o.screenshot.empty()) return renderView(o, request, settings, width, height);
 
   MainWindow window;
   window.resize(width, height);

@@ -72,7 +72,8 @@ Bounds sceneBounds(const std::vector<Scene>& scenes, bool for_camera = false) {
   Bounds b;
   std::array<std::vector<double>, 3> coords;
   for (const Scene& s : scenes) {
-    const bool path_only = for_camera && s.frame_path_only && !(s.polylines.empty() && s.markers.empty());
+    const bool path_only =
+        for_camera && s.frame_path_only && !(s.polylines.empty() && s.markers.empty() && s.surfaces.empty());
     for (const CloudLayer& l : s.clouds) {
       if (path_only) break;
       const std::size_t stride = std::max<std::size_t>(1, l.cloud.size() / 200'000);
@@ -84,8 +85,7 @@ Bounds sceneBounds(const std::vector<Scene>& scenes, bool for_camera = false) {
     for (const MarkerLayer& l : s.markers)
       for (const auto& p : l.points) b.add(p);
     for (const SurfaceLayer& l : s.surfaces)
-      for (const auto& p : l.vertices)
-        if (!path_only) b.add(p);
+      for (const auto& p : l.vertices) b.add(p);
   }
   if (!coords[0].empty()) {
     Eigen::Vector3d lo, hi;

@@ -222,11 +222,16 @@ Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, 
     points.legend = "ground points";
     points.cloud = ground_W;
     points.color_mode = ColorMode::Fixed;
-    points.color = Rgb{235, 235, 235};
+    points.color = snapshot.paper ? Rgb{130, 130, 130} : Rgb{235, 235, 235};
     points.point_size_px = 1.0f;
     scene.clouds.push_back(std::move(points));
   }
-  if (!path.empty()) {
+  if (snapshot.paper) {
+    // The paper model's triangles lie on the path (a path line would hide them): frame them, not the scan.
+    for (const PaperTriangle& t : snapshot.paper->triangles()) scene.path.push_back(t.B_W);
+    scene.frame_path_only = true;
+  }
+  if (!path.empty() && !snapshot.paper) {
     PolylineLayer line = trajectoryLayer(LocalizationMethod::Tilam, path, "path");
     line.name = "path";
     line.color = Rgb{255, 255, 255};

@@ -98,7 +98,7 @@ struct Scene {
   CameraPreset camera = CameraPreset::ThreeQuarter;
   /// The path the FollowPath and ThreeQuarter presets use (world frame); may be empty.
   std::vector<Eigen::Vector3d> path;
-  /// The camera frames the polylines and markers only (a trajectory view), not every point.
+  /// The camera frames the polylines, markers and surfaces only (a trajectory view), not the points.
   bool frame_path_only = false;
   bool show_legend = true;
   /// Show a colour bar for the first cloud layer's Height/Intensity ramp or the first surface's values.

@@ -1,0 +1,149 @@
+// The views as scenes (no display needed): what each holds, checked against the document and the runs.
+#include "tilam/widgets/scenes.h"
+
+#include "tilam/widgets/cloud_colors.h"
+
+#include <algorithm>
+#include <set>
+
+#include <gtest/gtest.h>
+
+#include "widgets_test_env.h"
+
+namespace tilam::widgets {
+namespace {
+
+class ScenesTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    document_.path = "paper-1";
+    document_.session = widgets_test::session();
+    for (LocalizationMethod m :
+         {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry}) {
+      PipelineSettings settings;
+      settings.method = m;
+      Result<std::shared_ptr<const PipelineResult>> run = runMethod(document_, settings);
+      ASSERT_TRUE(run) << run.message();
+      runs_[m] = *run;
+    }
+  }
+  static inline InspectorDocument document_;
+  static inline MethodRuns runs_;
+};
+
+TEST_F(ScenesTest, GroundViewLabelsEqualTheFilterAtTheGroundTruthPose) {
+  Result<std::vector<Scene>> scenes = buildView(document_, runs_, {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
+  ASSERT_TRUE(scenes) << scenes.message();
+  ASSERT_EQ(scenes->size(), 1u);
+  const PointCloud& shown = scenes->front().clouds.at(0).cloud;
+  const Session& session = *document_.session;
+  const Eigen::Isometry3d T_W_L = *groundTruthScanPose(session, 3) * session.manifest.robot.T_B_L;
+  const PointCloud scan_W = transformed(session.scans[3].cloud_L, T_W_L);
+  Result<std::vector<PointLabel>> labels =
+      classifyGround(scan_W, T_W_L.translation(), groundTruthScanPose(session, 3)->translation(), {});
+  ASSERT_TRUE(labels);
+  EXPECT_EQ(shown.label, *labels);
+  EXPECT_EQ(scenes->front().clouds.at(0).color_mode, ColorMode::Class);
+}
+
+TEST_F(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
+  Result<std::vector<Scene>> scenes =
+      buildView(document_, runs_, {ViewKind::Trajectory, -1, LocalizationMethod::Tilam, {}});
+  ASSERT_TRUE(scenes) << scenes.message();
+  const Scene& scene = scenes->front();
+  std::set<std::string> names;
+  for (const PolylineLayer& l : scene.polylines) names.insert(l.name);
+  EXPECT_EQ(names,
+            (std::set<std::string>{"trajectory tilam", "trajectory icp-slam", "trajectory odometry", "ground truth"}));
+  for (const PolylineLayer& l : scene.polylines)
+    EXPECT_EQ(l.dashed, l.name == "trajectory icp-slam" || l.name == "trajectory odometry");
+  ASSERT_EQ(scene.markers.size(), 1u);
+  EXPECT_EQ(scene.markers.front().points.size(), document_.session->markers.size());
+  EXPECT_EQ(scene.camera, CameraPreset::Top);
+}
+
+TEST_F(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
+  PipelineSettings settings;
+  settings.terrain = TerrainModelKind::Paper;
+  Result<std::shared_ptr<const PipelineResult>> run = runMethod(document_, settings);
+  ASSERT_TRUE(run) << run.message();
+  ASSERT_FALSE((*run)->terrain_models.empty());
+  const TerrainSnapshot& snapshot = (*run)->terrain_models.front();
+  ASSERT_TRUE(snapshot.paper);
+  const Scene scene = terrainScene(snapshot, {}, (*run)->trajectory);
+  ASSERT_EQ(scene.surfaces.size(), 1u);
+  const SurfaceLayer& surface = scene.surfaces.front();
+  EXPECT_EQ(surface.triangles.size(), snapshot.paper->triangles().size());
+  EXPECT_EQ(surface.vertices.size(), 3 * surface.triangles.size());
+  // The slope of each triangle is the angle of its normal from vertical: the paper scenario's 6-12 deg hills.
+  for (double v : surface.values) {
+    EXPECT_GE(v, 0.0);
+    EXPECT_LT(v, 25.0);
+  }
+}
+
+TEST_F(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
+  const TerrainSnapshot& snapshot = runs_.at(LocalizationMethod::Tilam)->terrain_models.front();
+  ASSERT_TRUE(snapshot.surface);
+  const SurfaceTerrainGrid& grid = snapshot.surface->grid();
+  std::size_t cells = 0;
+  for (int j = 0; j + 1 < grid.ny; ++j)
+    for (int i = 0; i + 1 < grid.nx; ++i) {
+      bool all = true;
+      for (auto [a, b] : {std::pair{i, j}, {i + 1, j}, {i, j + 1}, {i + 1, j + 1}})
+        all = all && grid.state[grid.index(a, b)] != TerrainNodeState::Uncovered;
+      cells += all;
+    }
+  const Scene scene = terrainScene(snapshot, {}, {});
+  EXPECT_EQ(scene.surfaces.front().triangles.size(), 2 * cells);
+  EXPECT_EQ(scene.surfaces.front().vertices.size(), grid.size());
+}
+
+TEST_F(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {
+  Result<std::vector<Scene>> scenes =
+      buildView(document_, runs_, {ViewKind::Merge, 1, LocalizationMethod::IcpSlam, {}});
+  ASSERT_TRUE(scenes) << scenes.message();
+  ASSERT_EQ(scenes->size(), 2u);
+  const Scene& before = (*scenes)[0];
+  const Scene& after = (*scenes)[1];
+  EXPECT_EQ(before.clouds.at(0).cloud.points, after.clouds.at(0).cloud.points) << "the target does not move";
+  EXPECT_EQ(before.clouds.at(1).cloud.size(), after.clouds.at(1).cloud.size());
+  EXPECT_NE(before.clouds.at(1).cloud.points, after.clouds.at(1).cloud.points) << "ICP moved the source";
+}
+
+TEST_F(ScenesTest, ViewsADocumentCannotShowAreErrors) {
+  InspectorDocument cloud;
+  cloud.path = "cloud.pcd";
+  for (int i = 0; i < 100; ++i) cloud.cloud.points.emplace_back(0.1 * i, 0.0, 0.0);
+  cloud.cloud.label.assign(100, PointLabel::Ground);
+  for (ViewKind v : {ViewKind::Trajectory, ViewKind::Merge}) {
+    Result<std::vector<Scene>> scenes = buildView(cloud, {}, {v, -1, LocalizationMethod::Tilam, {}});
+    ASSERT_FALSE(scenes);
+    EXPECT_NE(scenes.message().find("session"), std::string::npos) << scenes.message();
+  }
+  Result<std::vector<Scene>> beyond = buildView(document_, runs_, {ViewKind::Scan, 99, LocalizationMethod::Tilam, {}});
+  ASSERT_FALSE(beyond);
+  EXPECT_NE(beyond.message().find("no scan 99"), std::string::npos) << beyond.message();
+  Result<std::vector<Scene>> first = buildView(document_, runs_, {ViewKind::Merge, 0, LocalizationMethod::Tilam, {}});
+  ASSERT_FALSE(first);
+  EXPECT_NE(first.message().find("scan 0 starts the map"), std::string::npos) << first.message();
+}
+
+TEST(ColorCloud, FallsBackToHeightWithoutTheAttributeAndRampsOverTheRange) {
+  PointCloud cloud;
+  for (int i = 0; i <= 10; ++i) cloud.points.emplace_back(0.0, 0.0, i);
+  const CloudColors byClass = colorCloud(cloud, ColorMode::Class, {});
+  EXPECT_EQ(byClass.mode_used, ColorMode::Height);
+  ASSERT_TRUE(byClass.ramp);
+  EXPECT_EQ(byClass.ramp->lo, 0.0);
+  EXPECT_EQ(byClass.ramp->hi, 10.0);
+  EXPECT_EQ(byClass.rgb.front(), palette::ramp(0.0));
+  EXPECT_EQ(byClass.rgb.back(), palette::ramp(1.0));
+  cloud.line = {0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 11};
+  const CloudColors byScan = colorCloud(cloud, ColorMode::ScanIndex, {});
+  EXPECT_EQ(byScan.rgb[2], palette::category(1));
+  EXPECT_EQ(byScan.rgb[10], palette::category(1)) << "the palette cycles after 10";
+}
+
+}  // namespace
+}  // namespace tilam::widgets
