@@ -98,7 +98,7 @@ QLineSeries* makeLine(const QString& name, const QColor& color, Qt::PenStyle sty
 
 // 1, 2 or 5 times a power of ten, about span / 6: five to eight labelled ticks.
 double niceStep(double span) {
-  const double raw = span / 6.0;
+  const double raw = span / 4.0;  // about 4 ticks: more crowd a docked chart, and Qt elides the labels
   const double magnitude = std::pow(10.0, std::floor(std::log10(raw)));
   const double normalised = raw / magnitude;
   return magnitude * (normalised <= 1.0 ? 1.0 : normalised <= 2.0 ? 2.0 : normalised <= 5.0 ? 5.0 : 10.0);
@@ -137,7 +137,9 @@ ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_u
   impl_->pitch = makeChart(QStringLiteral("pitch [deg, + down]"), false);
   impl_->roll = makeChart(QStringLiteral("roll [deg, + left up]"), true);
   impl_->pitch->legend()->setAlignment(Qt::AlignTop);
-  impl_->pitch->legend()->setMarkerShape(QtCharts::QLegend::MarkerShapeFromSeries);  // solid or dashed
+  // Rectangle markers: Qt 5.15 sizes the legend's labels for rectangles, and with MarkerShapeFromSeries it
+  // elides them to one letter. The dashes of the model lines show in the plot.
+  impl_->pitch->legend()->setMarkerShape(QtCharts::QLegend::MarkerShapeRectangle);
   impl_->roll->legend()->hide();
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);

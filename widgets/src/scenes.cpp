@@ -439,7 +439,10 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
           document.isSession() ? document.session->scans[index].cloud_L.label : std::vector<PointLabel>{};
       const ColorMode fallback = request.view == ViewKind::Ground ? ColorMode::Class : ColorMode::Height;
       Scene scene = scanScene(*scan, index, request.color.value_or(fallback), truth);
-      if (!document.isSession()) scene.title = document.description;
+      if (!document.isSession()) {
+        scene.title = document.description;
+        scene.clouds.front().legend = document.path.filename().string();
+      }
       if (request.view == ViewKind::Ground) scene.title = "Ground separation, " + scene.title;
       return std::vector<Scene>{std::move(scene)};
     }
