@@ -1,6 +1,7 @@
 // The main window's workflows with QTest: open, merge (accept, reject, cancel, undo), export, error dialogs.
 #include "tilam/widgets/main_window.h"
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -11,6 +12,7 @@
 #include <QSignalSpy>
 
 #include "tilam/io/cloud_readers.h"
+#include "tilam/widgets/parameters_panel.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
 #include "widgets_test_env.h"
@@ -210,6 +212,52 @@ TEST_F(MainWindowTest, FailedExportSaysWhyAndKeepsTheExistingFile) {
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line, "1 2 3");
+}
+
+TEST_F(MainWindowTest, MergesAnyScanOntoAnotherScan) {
+  ASSERT_TRUE(openSession());
+  ASSERT_TRUE(runTask([&] { window_->mergeScans(3, 2); }));
+  ASSERT_TRUE(window_->pendingMerge()) << window_->lastError().toStdString();
+  EXPECT_EQ(window_->pendingMerge()->source_scan, 3);
+  EXPECT_EQ(window_->pendingMerge()->target_scan, 2);
+  EXPECT_TRUE(window_->pendingMerge()->registration.accepted) << window_->pendingMerge()->registration.rejection_reason;
+  // Onto itself is refused with a dialog, and the pending proposal stays.
+  window_->rejectMerge();
+  ASSERT_TRUE(runTask([&] { window_->mergeScans(2, 2); }));
+  EXPECT_FALSE(window_->pendingMerge());
+  ASSERT_EQ(dialogs().size(), 1u);
+}
+
+TEST(ParametersPanel, SettingsRoundTripThroughTheFields) {
+  ASSERT_TRUE(widgets_test::ensureApplication());
+  ParametersPanel panel;
+  PipelineSettings s;
+  s.ground.limit_dz_m = 0.25;
+  s.ground.limit_slope = 0.7;
+  s.terrain = TerrainModelKind::Paper;
+  s.terrain_update = false;
+  s.ekf.terrain_update_spacing_m = 1.5;
+  s.ekf_noise_from_session = false;
+  s.ekf.attitude_noise_rad = 0.5 * M_PI / 180.0;
+  s.ekf.slip_fraction = 0.05;
+  s.registration.metric = RegistrationMetric::PointToPlane;
+  s.registration.voxel_size_m = 0.3;
+  s.registration.max_correspondence_m = 2.0;
+  s.map_voxel_m = 0.1;  // not on the panel: kept as given
+  panel.setSettings(s);
+  const PipelineSettings back = panel.settings();
+  EXPECT_EQ(back.ground.limit_dz_m, 0.25);
+  EXPECT_EQ(back.ground.limit_slope, 0.7);
+  EXPECT_EQ(back.terrain, TerrainModelKind::Paper);
+  EXPECT_FALSE(back.terrain_update);
+  EXPECT_EQ(back.ekf.terrain_update_spacing_m, 1.5);
+  EXPECT_FALSE(back.ekf_noise_from_session);
+  EXPECT_NEAR(back.ekf.attitude_noise_rad, s.ekf.attitude_noise_rad, 1e-9);
+  EXPECT_EQ(back.ekf.slip_fraction, 0.05);
+  EXPECT_EQ(back.registration.metric, RegistrationMetric::PointToPlane);
+  EXPECT_EQ(back.registration.voxel_size_m, 0.3);
+  EXPECT_EQ(back.registration.max_correspondence_m, 2.0);
+  EXPECT_EQ(back.map_voxel_m, 0.1);
 }
 
 }  // namespace

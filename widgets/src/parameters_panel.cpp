@@ -48,6 +48,18 @@ ParametersPanel::ParametersPanel(QWidget* parent) : QWidget(parent) {
   terrain_form->addRow(QString(), terrain_update_);
   terrain_form->addRow(tr("Update every"), terrain_spacing_);
   terrain_form->addRow(tr("Model angle sigma"), angle_floor_deg_);
+  noise_from_session_ = new QCheckBox(tr("sensor noise from the session"));
+  noise_from_session_->setToolTip(tr("Use the IMU and encoder sigmas recorded in session.json"));
+  attitude_noise_deg_ = spin(0.001, 5.0, 0.05, 3, tr(" deg"), tr("IMU attitude noise, 1 sigma"));
+  slip_ = spin(0.0, 0.5, 0.01, 3, QString(), tr("Wheel slip, 1 sigma, fraction of the speed"));
+  terrain_form->addRow(QString(), noise_from_session_);
+  terrain_form->addRow(tr("IMU attitude sigma"), attitude_noise_deg_);
+  terrain_form->addRow(tr("Wheel slip"), slip_);
+  const auto own_noise = [this](bool from_session) {
+    attitude_noise_deg_->setEnabled(!from_session);
+    slip_->setEnabled(!from_session);
+  };
+  connect(noise_from_session_, &QCheckBox::toggled, this, own_noise);
   layout->addWidget(terrain);
 
   auto* icp = new QGroupBox(tr("ICP"));
@@ -79,6 +91,9 @@ PipelineSettings ParametersPanel::settings() const {
   s.terrain_update = terrain_update_->isChecked();
   s.ekf.terrain_update_spacing_m = terrain_spacing_->value();
   s.ekf.terrain_min_angle_sigma_rad = angle_floor_deg_->value() * kDegToRad;
+  s.ekf_noise_from_session = noise_from_session_->isChecked();
+  s.ekf.attitude_noise_rad = attitude_noise_deg_->value() * kDegToRad;
+  s.ekf.slip_fraction = slip_->value();
   s.registration.metric = static_cast<RegistrationMetric>(metric_->currentData().toInt());
   s.registration.voxel_size_m = voxel_->value();
   s.registration.max_correspondence_m = max_corr_->value();
@@ -93,6 +108,11 @@ void ParametersPanel::setSettings(const PipelineSettings& s) {
   terrain_update_->setChecked(s.terrain_update);
   terrain_spacing_->setValue(s.ekf.terrain_update_spacing_m);
   angle_floor_deg_->setValue(s.ekf.terrain_min_angle_sigma_rad / kDegToRad);
+  noise_from_session_->setChecked(s.ekf_noise_from_session);
+  attitude_noise_deg_->setValue(s.ekf.attitude_noise_rad / kDegToRad);
+  slip_->setValue(s.ekf.slip_fraction);
+  attitude_noise_deg_->setEnabled(!s.ekf_noise_from_session);
+  slip_->setEnabled(!s.ekf_noise_from_session);
   metric_->setCurrentIndex(metric_->findData(static_cast<int>(s.registration.metric)));
   voxel_->setValue(s.registration.voxel_size_m);
   max_corr_->setValue(s.registration.max_correspondence_m);

@@ -37,6 +37,9 @@ class ParametersPanel : public QWidget {
   QCheckBox* terrain_update_ = nullptr;
   QDoubleSpinBox* terrain_spacing_ = nullptr;
   QDoubleSpinBox* angle_floor_deg_ = nullptr;
+  QCheckBox* noise_from_session_ = nullptr;
+  QDoubleSpinBox* attitude_noise_deg_ = nullptr;
+  QDoubleSpinBox* slip_ = nullptr;
   QComboBox* metric_ = nullptr;
   QDoubleSpinBox* voxel_ = nullptr;
   QDoubleSpinBox* max_corr_ = nullptr;
