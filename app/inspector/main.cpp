@@ -53,10 +53,7 @@ int renderView(const Options& o, ViewRequest request, const PipelineSettings& ba
   settings.method = request.method;
   Result<std::vector<Scene>> scenes = buildView(*document, runs, request, settings);
   if (!scenes) return fail(scenes.message());
-  if (!o.camera.empty()) {
-    for (CameraPreset p : {CameraPreset::ThreeQuarter, CameraPreset::Top, CameraPreset::Side, CameraPreset::FollowPath})
-      if (o.camera == toString(p)) scenes->front().camera = p;
-  }
+  if (const std::optional<CameraPreset> camera = cameraPresetFromString(o.camera)) scenes->front().camera = *camera;
   if (Status s = renderScenesToPng(std::move(*scenes), width, height, o.screenshot); !s) return fail(s.message());
   std::cout << "wrote " << o.screenshot << " (" << toString(request.view) << " view of " << document->description
             << ", " << width << "x" << height << ")\n";
@@ -147,7 +144,7 @@ int main(int argc, char** argv) {
           std::cerr << "--color: unknown colour mode '" << o.color << "' (expected class, height, intensity, scan)\n",
           2);
   }
-  if (!o.camera.empty() && o.camera != "3/4" && o.camera != "top" && o.camera != "side" && o.camera != "follow")
+  if (!o.camera.empty() && !cameraPresetFromString(o.camera))
     return (std::cerr << "--camera: unknown preset '" << o.camera << "' (expected 3/4, top, side or follow)\n", 2);
   if ((!o.screenshot.empty() || !o.window_screenshot.empty()) && o.path.empty())
     return (std::cerr << "--screenshot and --window-screenshot need a PATH\n", 2);

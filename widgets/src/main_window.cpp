@@ -481,12 +481,8 @@ void MainWindow::refreshLayers() {
 void MainWindow::refreshProfile(int scan) {
   std::vector<ProfileSeries> series;
   const PipelineResult* tilam = run(LocalizationMethod::Tilam);
-  const TerrainModel* model = nullptr;
-  if (tilam && !tilam->terrain_models.empty()) {
-    model = &tilam->terrain_models.front().model();
-    for (const TerrainSnapshot& t : tilam->terrain_models)
-      if (scan >= 0 && t.scan_index <= scan) model = &t.model();
-  }
+  const TerrainSnapshot* snapshot = tilam ? terrainSnapshotAt(*tilam, scan) : nullptr;
+  const TerrainModel* model = snapshot ? &snapshot->model() : nullptr;
   for (const auto& [m, r] : runs_) {
     ProfileSeries s;
     s.name = q(toString(m));
@@ -536,12 +532,7 @@ void MainWindow::mergeScans(int source, int target) {
         std::optional<MapBuilder> b = builder;
         if (!b) {
           // The interactive map starts as the TILAM run's first scan; every other scan at its pose before ICP.
-          const MergeStart start = mergeStart(*doc->session, *start_run, 1);
-          MapBuilderSettings s;
-          s.ground = settings.ground;
-          s.registration = settings.registration;
-          s.map_voxel_m = settings.map_voxel_m;
-          Result<MapBuilder> created = MapBuilder::create(doc->session, start.T_W_B, start.merged, s, progress);
+          Result<MapBuilder> created = mapBuilderFromRun(doc->session, *start_run, 1, settings, progress);
           if (!created)
             return std::function<void()>([this, e = created.message()] { taskFailed(tr("Merge failed"), q(e)); });
           b = std::move(*created);
@@ -669,11 +660,9 @@ void MainWindow::exportTrajectory(const QString& path) {
 
 void MainWindow::exportTerrain(const QString& path) {
   const PipelineResult* r = run(LocalizationMethod::Tilam);
-  if (!r || r->terrain_models.empty()) return showError(tr("Nothing to export"), tr("No terrain model."));
-  TerrainSnapshot snapshot = r->terrain_models.front();
-  for (const TerrainSnapshot& t : r->terrain_models)
-    if (current_.scan >= 0 && t.scan_index <= current_.scan) snapshot = t;
-  startTask(tr("Exporting the terrain model"), [this, path, snapshot](const ProgressCallback&) {
+  const TerrainSnapshot* at = r ? terrainSnapshotAt(*r, current_.scan) : nullptr;
+  if (!at) return showError(tr("Nothing to export"), tr("No terrain model."));
+  startTask(tr("Exporting the terrain model"), [this, path, snapshot = *at](const ProgressCallback&) {
     const std::filesystem::path json = path.toStdString();
     Status s = snapshot.surface ? writeTerrainModel(json, *snapshot.surface) : writeTerrainModel(json, *snapshot.paper);
     if (s && snapshot.surface) {

@@ -42,6 +42,12 @@ const char* toString(CameraPreset preset) {
   return "?";
 }
 
+std::optional<CameraPreset> cameraPresetFromString(const std::string& name) {
+  for (CameraPreset p : {CameraPreset::ThreeQuarter, CameraPreset::Top, CameraPreset::Side, CameraPreset::FollowPath})
+    if (name == toString(p)) return p;
+  return std::nullopt;
+}
+
 std::size_t Scene::numPoints() const {
   std::size_t n = 0;
   for (const CloudLayer& l : clouds) n += l.cloud.size();

@@ -392,29 +392,44 @@ std::vector<LocalizationMethod> methodsForView(const InspectorDocument& document
   return {};
 }
 
-MergeStart mergeStart(const Session& session, const PipelineResult& run, int merged_below) {
-  MergeStart start;
-  const std::size_t n = session.scans.size();
-  start.T_W_B.resize(n, Eigen::Isometry3d::Identity());
+const TerrainSnapshot* terrainSnapshotAt(const PipelineResult& run, int scan) {
+  if (run.terrain_models.empty()) return nullptr;
+  const TerrainSnapshot* snapshot = &run.terrain_models.front();
+  for (const TerrainSnapshot& t : run.terrain_models)
+    if (scan >= 0 && t.scan_index <= scan) snapshot = &t;
+  return snapshot;
+}
+
+Result<MapBuilder> mapBuilderFromRun(std::shared_ptr<const Session> session, const PipelineResult& run,
+                                     int merged_below, const PipelineSettings& settings,
+                                     const ProgressCallback& progress) {
+  const std::size_t n = session->scans.size();
+  std::vector<Eigen::Isometry3d> T_W_B(n, Eigen::Isometry3d::Identity());
   std::vector<const ScanOutcome*> outcome(n, nullptr);
   for (const ScanOutcome& s : run.scans)
     if (s.scan_index >= 0 && static_cast<std::size_t>(s.scan_index) < n) outcome[s.scan_index] = &s;
   for (std::size_t i = 0; i < n; ++i) {
-    const ScanRecord& record = session.manifest.scans[i];
+    const ScanRecord& record = session->manifest.scans[i];
     if (outcome[i] && outcome[i]->used) {
-      start.T_W_B[i] = outcome[i]->T_W_B_prior;
+      T_W_B[i] = outcome[i]->T_W_B_prior;
     } else if (auto T = interpolatePose(run.trajectory, record.t_s + record.duration_s)) {
-      start.T_W_B[i] = *T;
+      T_W_B[i] = *T;
     } else if (!run.trajectory.empty()) {
-      start.T_W_B[i] = run.trajectory.back().T_W_B;
+      T_W_B[i] = run.trajectory.back().T_W_B;
     }
   }
+  std::vector<int> merged;
   for (const ScanOutcome& s : run.scans) {
     if (!s.merged || s.scan_index >= merged_below) continue;
-    start.T_W_B[s.scan_index] = s.T_W_B;
-    start.merged.push_back(s.scan_index);
+    T_W_B[s.scan_index] = s.T_W_B;
+    merged.push_back(s.scan_index);
   }
-  return start;
+  if (merged.empty()) return Error("no scan before scan " + std::to_string(merged_below) + " is in the map");
+  MapBuilderSettings builder_settings;
+  builder_settings.ground = settings.ground;
+  builder_settings.registration = settings.registration;
+  builder_settings.map_voxel_m = settings.map_voxel_m;
+  return MapBuilder::create(std::move(session), std::move(T_W_B), std::move(merged), builder_settings, progress);
 }
 
 Result<std::vector<Scene>> buildView(const InspectorDocument& document, const MethodRuns& runs,
@@ -458,20 +473,18 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         return std::vector<Scene>{std::move(scene)};
       }
       const PipelineResult& r = runOf(runs, request.method);
-      if (r.terrain_models.empty())
-        return Error(where + ": the " + toString(request.method) + " run built no terrain model");
-      // The model of the requested scan, or the last one fitted at or before it.
-      const TerrainSnapshot* snapshot = &r.terrain_models.front();
-      for (const TerrainSnapshot& t : r.terrain_models)
-        if (request.scan < 0 ? t.scan_index == snapshot->scan_index : t.scan_index <= request.scan) snapshot = &t;
+      const TerrainSnapshot* snapshot = terrainSnapshotAt(r, request.scan);
+      if (!snapshot) return Error(where + ": the " + toString(request.method) + " run built no terrain model");
       Result<PointCloud> scan = classifiedScan(document, snapshot->scan_index, settings.ground, &r);
       if (!scan) return scan.error();
       return std::vector<Scene>{terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory)};
     }
     case ViewKind::Trajectory: {
       MethodRuns shown;
-      for (LocalizationMethod m : methodsForView(document, request)) shown[m] = runs.count(m) ? runs.at(m) : nullptr;
-      for (const auto& [m, r] : shown) runOf(runs, m);
+      for (LocalizationMethod m : methodsForView(document, request)) {
+        runOf(runs, m);  // throws for a missing run
+        shown[m] = runs.at(m);
+      }
       return std::vector<Scene>{trajectoryScene(*document.session, shown)};
     }
     case ViewKind::Merge: {
@@ -483,15 +496,7 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         if (source < 0) source = document.numScans() > 1 ? 1 : 0;
       }
       if (source == 0) return Error(where + ": scan 0 starts the map; choose --scan 1 or later");
-      const MergeStart start = mergeStart(*document.session, r, source);
-      if (start.merged.empty())
-        return Error(where + ": no scan before scan " + std::to_string(source) + " is in the map");
-      MapBuilderSettings builder_settings;
-      builder_settings.ground = settings.ground;
-      builder_settings.registration = settings.registration;
-      builder_settings.map_voxel_m = settings.map_voxel_m;
-      Result<MapBuilder> builder =
-          MapBuilder::create(document.session, start.T_W_B, start.merged, builder_settings, progress);
+      Result<MapBuilder> builder = mapBuilderFromRun(document.session, r, source, settings, progress);
       if (!builder) return builder.error().withContext(where);
       Result<MergeProposal> proposal = builder->propose(source, -1, progress);
       if (!proposal) return proposal.error().withContext(where);

@@ -43,6 +43,8 @@ enum class CameraPreset {
 };
 
 const char* toString(CameraPreset preset);  ///< "3/4", "top", "side", "follow"
+/// Parses the names above; empty when unknown.
+std::optional<CameraPreset> cameraPresetFromString(const std::string& name);
 
 /// Points in the world frame (metres, double precision). The view subtracts one shift for the whole scene
 /// before handing coordinates to VTK's floats, so UTM-sized coordinates keep millimetres.

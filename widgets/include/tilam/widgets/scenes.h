@@ -65,13 +65,16 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
                                      const ViewRequest& request, const PipelineSettings& settings = {},
                                      const ProgressCallback& progress = {});
 
-/// Where an interactive merge starts from a run: the scans `run` merged with an index below `merged_below`, at
-/// their corrected poses, form the map; every other scan sits at the run's pose before ICP (or, for scans the
-/// run did not use, its trajectory at the end of the scan's sweep).
-struct MergeStart {
-  std::vector<Eigen::Isometry3d> T_W_B;  ///< one per session scan
-  std::vector<int> merged;               ///< in the run's order
-};
-MergeStart mergeStart(const Session& session, const PipelineResult& run, int merged_below);
+/// The terrain model `run` fitted at scan `scan`, or the last one it fitted before (scan < 0: its first); null
+/// when the run built none.
+const TerrainSnapshot* terrainSnapshotAt(const PipelineResult& run, int scan);
+
+/// An interactive map started from a run: the scans `run` merged with an index below `merged_below`, at their
+/// corrected poses, form the map; every other scan sits at the run's pose before ICP (or, for scans the run did
+/// not use, its trajectory at the end of the scan's sweep). Ground split, ICP and map voxel from `settings`.
+/// Errors: no scan below merged_below in the run's map, MapBuilder::create's.
+Result<MapBuilder> mapBuilderFromRun(std::shared_ptr<const Session> session, const PipelineResult& run,
+                                     int merged_below, const PipelineSettings& settings,
+                                     const ProgressCallback& progress = {});
 
 }  // namespace tilam::widgets
