@@ -15,6 +15,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "command_run.h"
 #include "tilam/core/ground/ground_filter.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/terrain_store.h"
@@ -24,45 +25,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out, err;
-};
+using tilam::test::caseDir;
+using tilam::test::CommandRun;
+using tilam::test::scratch;
+using tilam::test::slurp;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-// ctest runs each case as its own process, in parallel: every case works in a directory of its own.
-fs::path caseDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return fs::path(TILAM_TEST_OUTPUT_DIR) / (std::string(info->test_suite_name()) + "." + info->name());
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path dir = caseDir() / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// Runs `tilam ARGS` with stdout and stderr captured in files next to the test's scratch dir.
-CommandRun tilam(const std::string& args) {
-  const fs::path dir = caseDir();
-  fs::create_directories(dir);
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd =
-      std::string("'") + TILAM_CLI + "' " + args + " >'" + out.string() + "' 2>'" + err.string() + "'";
-  const int status = std::system(cmd.c_str());
-  CommandRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
+// Runs `tilam ARGS`.
+CommandRun tilam(const std::string& args) { return tilam::test::runCommand(TILAM_CLI, args); }
 
 // Every regular file below `dir`, relative path -> bytes.
 std::map<std::string, std::string> tree(const fs::path& dir) {

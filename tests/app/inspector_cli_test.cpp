@@ -20,6 +20,7 @@
 #include <QSize>
 #include <QString>
 
+#include "command_run.h"
 #include "tilam/io/cloud_readers.h"
 
 namespace {
@@ -27,49 +28,14 @@ namespace {
 namespace fs = std::filesystem;
 using tilam::PointCloud;
 
-struct CommandRun {
-  int exit_code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
-
-// ctest runs each case as its own process, in parallel: every case works in a directory of its own.
-fs::path caseDir() {
-  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return fs::path(TILAM_TEST_OUTPUT_DIR) / (std::string(info->test_suite_name()) + "." + info->name());
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path dir = caseDir() / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-// Runs `env_prefix BINARY ARGS` with stdout and stderr captured in files of the case's directory.
-CommandRun run(const std::string& binary, const std::string& args, const std::string& env_prefix = "") {
-  const fs::path dir = caseDir();
-  fs::create_directories(dir);
-  const fs::path out = dir / "stdout.txt", err = dir / "stderr.txt";
-  const std::string cmd = env_prefix + "'" + binary + "' " + args + " >" + quoted(out) + " 2>" + quoted(err);
-  const int status = std::system(cmd.c_str());
-  CommandRun r;
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
-  r.out = slurp(out);
-  r.err = slurp(err);
-  return r;
-}
+using tilam::test::caseDir;
+using tilam::test::CommandRun;
+using tilam::test::quoted;
+using tilam::test::scratch;
+using tilam::test::slurp;
 
 CommandRun inspector(const std::string& args, const std::string& env_prefix = "") {
-  return run(TILAM_INSPECTOR, args, env_prefix);
+  return tilam::test::runCommand(TILAM_INSPECTOR, args, env_prefix);
 }
 
 // The line of stderr with the inspector's own error message ("tilam-inspector: ..."); empty if none. Qt and
@@ -163,7 +129,8 @@ const CommandRun& simulation() {
   static const CommandRun r = [] {
     fs::create_directories(sessionDir().parent_path());
     // Shared by the process's cases: its messages stay in the returned run, shown by any case if it failed.
-    return run(TILAM_CLI, "simulate --scenario paper --seed 1 --out " + quoted(sessionDir()) + " --force");
+    return tilam::test::runCommand(TILAM_CLI,
+                                   "simulate --scenario paper --seed 1 --out " + quoted(sessionDir()) + " --force");
   }();
   return r;
 }

@@ -21,25 +21,13 @@ constexpr int kWidth = 640, kHeight = 400;
 
 class GoldenViews : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    document_.path = "paper-1";
-    document_.session = widgets_test::session();
-    for (LocalizationMethod m :
-         {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry}) {
-      PipelineSettings settings;
-      settings.method = m;
-      Result<std::shared_ptr<const PipelineResult>> run = runMethod(document_, settings);
-      ASSERT_TRUE(run) << run.message();
-      runs_[m] = *run;
-    }
-  }
   void SetUp() override {
     ASSERT_TRUE(widgets_test::ensureApplication()) << "rendering tests need an X display: run under xvfb-run";
   }
 
   // Renders `request` to <output>/<name>.png and compares it with golden/<name>.png.
   static ::testing::AssertionResult rendersLikeGolden(const ViewRequest& request, const std::string& name) {
-    Result<std::vector<Scene>> scenes = buildView(document_, runs_, request);
+    Result<std::vector<Scene>> scenes = buildView(widgets_test::document(), widgets_test::runs(), request);
     if (!scenes) return ::testing::AssertionFailure() << scenes.message();
     const fs::path out = fs::path(TILAM_TEST_OUTPUT_DIR) / "golden-views";
     fs::create_directories(out);
@@ -51,9 +39,6 @@ class GoldenViews : public ::testing::Test {
       return ::testing::AssertionFailure() << png << " is " << image.width() << "x" << image.height();
     return golden::matchesGolden(png, name);
   }
-
-  static inline InspectorDocument document_;
-  static inline MethodRuns runs_;
 };
 
 TEST_F(GoldenViews, ScanColouredByHeight) {

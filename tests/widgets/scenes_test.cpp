@@ -13,30 +13,13 @@
 namespace tilam::widgets {
 namespace {
 
-class ScenesTest : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    document_.path = "paper-1";
-    document_.session = widgets_test::session();
-    for (LocalizationMethod m :
-         {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry}) {
-      PipelineSettings settings;
-      settings.method = m;
-      Result<std::shared_ptr<const PipelineResult>> run = runMethod(document_, settings);
-      ASSERT_TRUE(run) << run.message();
-      runs_[m] = *run;
-    }
-  }
-  static inline InspectorDocument document_;
-  static inline MethodRuns runs_;
-};
-
-TEST_F(ScenesTest, GroundViewLabelsEqualTheFilterAtTheGroundTruthPose) {
-  Result<std::vector<Scene>> scenes = buildView(document_, runs_, {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
+TEST(ScenesTest, GroundViewLabelsEqualTheFilterAtTheGroundTruthPose) {
+  Result<std::vector<Scene>> scenes =
+      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   ASSERT_EQ(scenes->size(), 1u);
   const PointCloud& shown = scenes->front().clouds.at(0).cloud;
-  const Session& session = *document_.session;
+  const Session& session = *widgets_test::document().session;
   const Eigen::Isometry3d T_W_L = *groundTruthScanPose(session, 3) * session.manifest.robot.T_B_L;
   const PointCloud scan_W = transformed(session.scans[3].cloud_L, T_W_L);
   Result<std::vector<PointLabel>> labels =
@@ -46,9 +29,9 @@ TEST_F(ScenesTest, GroundViewLabelsEqualTheFilterAtTheGroundTruthPose) {
   EXPECT_EQ(scenes->front().clouds.at(0).color_mode, ColorMode::Class);
 }
 
-TEST_F(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
-  Result<std::vector<Scene>> scenes =
-      buildView(document_, runs_, {ViewKind::Trajectory, -1, LocalizationMethod::Tilam, {}});
+TEST(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
+  Result<std::vector<Scene>> scenes = buildView(widgets_test::document(), widgets_test::runs(),
+                                                {ViewKind::Trajectory, -1, LocalizationMethod::Tilam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   const Scene& scene = scenes->front();
   std::set<std::string> names;
@@ -58,14 +41,14 @@ TEST_F(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
   for (const PolylineLayer& l : scene.polylines)
     EXPECT_EQ(l.dashed, l.name == "trajectory icp-slam" || l.name == "trajectory odometry");
   ASSERT_EQ(scene.markers.size(), 1u);
-  EXPECT_EQ(scene.markers.front().points.size(), document_.session->markers.size());
+  EXPECT_EQ(scene.markers.front().points.size(), widgets_test::document().session->markers.size());
   EXPECT_EQ(scene.camera, CameraPreset::Top);
 }
 
-TEST_F(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
+TEST(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
   PipelineSettings settings;
   settings.terrain = TerrainModelKind::Paper;
-  Result<std::shared_ptr<const PipelineResult>> run = runMethod(document_, settings);
+  Result<std::shared_ptr<const PipelineResult>> run = runMethod(widgets_test::document(), settings);
   ASSERT_TRUE(run) << run.message();
   ASSERT_FALSE((*run)->terrain_models.empty());
   const TerrainSnapshot& snapshot = (*run)->terrain_models.front();
@@ -82,8 +65,8 @@ TEST_F(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
   }
 }
 
-TEST_F(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
-  const TerrainSnapshot& snapshot = runs_.at(LocalizationMethod::Tilam)->terrain_models.front();
+TEST(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
+  const TerrainSnapshot& snapshot = widgets_test::runs().at(LocalizationMethod::Tilam)->terrain_models.front();
   ASSERT_TRUE(snapshot.surface);
   const SurfaceTerrainGrid& grid = snapshot.surface->grid();
   std::size_t cells = 0;
@@ -99,9 +82,9 @@ TEST_F(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
   EXPECT_EQ(scene.surfaces.front().vertices.size(), grid.size());
 }
 
-TEST_F(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {
+TEST(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {
   Result<std::vector<Scene>> scenes =
-      buildView(document_, runs_, {ViewKind::Merge, 1, LocalizationMethod::IcpSlam, {}});
+      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Merge, 1, LocalizationMethod::IcpSlam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   ASSERT_EQ(scenes->size(), 2u);
   const Scene& before = (*scenes)[0];
@@ -111,7 +94,7 @@ TEST_F(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {
   EXPECT_NE(before.clouds.at(1).cloud.points, after.clouds.at(1).cloud.points) << "ICP moved the source";
 }
 
-TEST_F(ScenesTest, ViewsADocumentCannotShowAreErrors) {
+TEST(ScenesTest, ViewsADocumentCannotShowAreErrors) {
   InspectorDocument cloud;
   cloud.path = "cloud.pcd";
   for (int i = 0; i < 100; ++i) cloud.cloud.points.emplace_back(0.1 * i, 0.0, 0.0);
@@ -121,10 +104,12 @@ TEST_F(ScenesTest, ViewsADocumentCannotShowAreErrors) {
     ASSERT_FALSE(scenes);
     EXPECT_NE(scenes.message().find("session"), std::string::npos) << scenes.message();
   }
-  Result<std::vector<Scene>> beyond = buildView(document_, runs_, {ViewKind::Scan, 99, LocalizationMethod::Tilam, {}});
+  Result<std::vector<Scene>> beyond =
+      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Scan, 99, LocalizationMethod::Tilam, {}});
   ASSERT_FALSE(beyond);
   EXPECT_NE(beyond.message().find("no scan 99"), std::string::npos) << beyond.message();
-  Result<std::vector<Scene>> first = buildView(document_, runs_, {ViewKind::Merge, 0, LocalizationMethod::Tilam, {}});
+  Result<std::vector<Scene>> first =
+      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Merge, 0, LocalizationMethod::Tilam, {}});
   ASSERT_FALSE(first);
   EXPECT_NE(first.message().find("scan 0 starts the map"), std::string::npos) << first.message();
 }

@@ -47,6 +47,32 @@ std::shared_ptr<const Session> session() {
   return cached;
 }
 
+const widgets::InspectorDocument& document() {
+  static const widgets::InspectorDocument cached = [] {
+    widgets::InspectorDocument d;
+    d.path = "paper-1";
+    d.session = session();
+    return d;
+  }();
+  return cached;
+}
+
+const widgets::MethodRuns& runs() {
+  static const widgets::MethodRuns cached = [] {
+    widgets::MethodRuns r;
+    for (LocalizationMethod m :
+         {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam, LocalizationMethod::Odometry}) {
+      PipelineSettings settings;
+      settings.method = m;
+      Result<std::shared_ptr<const PipelineResult>> run = widgets::runMethod(document(), settings);
+      if (!run) throw std::runtime_error(run.message());
+      r[m] = *run;
+    }
+    return r;
+  }();
+  return cached;
+}
+
 const fs::path& sessionDir() {
   static const fs::path dir = [] {
     const fs::path d = fs::path(TILAM_TEST_OUTPUT_DIR) / ("session-" + std::to_string(::getpid()));

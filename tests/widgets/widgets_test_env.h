@@ -5,6 +5,7 @@
 #include <memory>
 
 #include "tilam/core/session.h"
+#include "tilam/widgets/document.h"
 
 namespace tilam::widgets_test {
 
@@ -17,5 +18,10 @@ bool ensureApplication();
 /// written to a session directory below the test output folder.
 const std::filesystem::path& sessionDir();
 std::shared_ptr<const Session> session();
+
+/// session() as an open document (path "paper-1") and its runs of TILAM, ICP-SLAM and odometry with the default
+/// settings, made once per process. Throws when a run fails.
+const widgets::InspectorDocument& document();
+const widgets::MethodRuns& runs();
 
 }  // namespace tilam::widgets_test
