@@ -6,6 +6,7 @@
 #include <sstream>
 #include <string>
 
+#include "../settings_check.h"
 #include "local_fit.h"
 
 namespace tilam {
@@ -23,12 +24,10 @@ constexpr double kMinSegmentM = 1e-9;
 constexpr double kMaxCoordinateM = 1e9;
 
 std::string fieldError(const char* field, double value, const char* expected) {
-  std::ostringstream s;
-  s << "paper terrain settings: " << field << " = " << value << ", expected " << expected;
-  return s.str();
+  return core_detail::fieldError("paper terrain settings", field, value, expected);
 }
 
-bool positive(double v) { return std::isfinite(v) && v > 0.0; }
+using core_detail::isPositive;
 
 // The x-y path parametrised by horizontal arc length.
 class ArcLengthPath {
@@ -99,8 +98,8 @@ Status checkFit(const PaperLinearFit& fit, const char* name) {
 }  // namespace
 
 Status PaperTerrainSettings::validate() const {
-  if (!positive(step_m)) return Error(fieldError("step_m", step_m, "a positive number of metres"));
-  if (!positive(corner_radius_m))
+  if (!isPositive(step_m)) return Error(fieldError("step_m", step_m, "a positive number of metres"));
+  if (!isPositive(corner_radius_m))
     return Error(fieldError("corner_radius_m", corner_radius_m, "a positive number of metres"));
   if (min_points_per_corner < 3)
     return Error(fieldError("min_points_per_corner", min_points_per_corner, "at least 3 (a plane has 3 unknowns)"));
@@ -108,12 +107,12 @@ Status PaperTerrainSettings::validate() const {
     return Error(fieldError("min_fit_spread_fraction", min_fit_spread_fraction, "a fraction in [0, 0.3]"));
   if (robust_iterations < 0 || robust_iterations > 10)
     return Error(fieldError("robust_iterations", robust_iterations, "an integer in [0, 10]"));
-  if (!positive(robust_scale_floor_m))
+  if (!isPositive(robust_scale_floor_m))
     return Error(fieldError("robust_scale_floor_m", robust_scale_floor_m, "a positive number of metres"));
   if (min_triangles < 3) return Error(fieldError("min_triangles", min_triangles, "at least 3"));
   if (!(std::isfinite(min_regressor_std_m) && min_regressor_std_m >= 0.0))
     return Error(fieldError("min_regressor_std_m", min_regressor_std_m, "a non-negative number of metres"));
-  if (!positive(max_distance_from_path_m))
+  if (!isPositive(max_distance_from_path_m))
     return Error(fieldError("max_distance_from_path_m", max_distance_from_path_m, "a positive number of metres"));
   if (!std::isfinite(base_height_above_ground_m))
     return Error(fieldError("base_height_above_ground_m", base_height_above_ground_m, "a finite number of metres"));

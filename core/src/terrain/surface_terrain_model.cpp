@@ -10,6 +10,7 @@
 #include <tbb/parallel_for.h>
 #include <Eigen/LU>
 
+#include "../settings_check.h"
 #include "local_fit.h"
 
 namespace tilam {
@@ -26,13 +27,11 @@ constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr double kFillRadiusGrowth = 1.5;
 
 std::string fieldError(const char* field, double value, const char* expected) {
-  std::ostringstream s;
-  s << "surface terrain settings: " << field << " = " << value << ", expected " << expected;
-  return s.str();
+  return core_detail::fieldError("surface terrain settings", field, value, expected);
 }
 
-bool positive(double v) { return std::isfinite(v) && v > 0.0; }
-bool nonNegative(double v) { return std::isfinite(v) && v >= 0.0; }
+using core_detail::isNonNegative;
+using core_detail::isPositive;
 
 // The cubic Hermite basis on [0, 1] and its first and second derivatives, ordered as the weights of
 // (value at 0, value at 1, derivative at 0, derivative at 1).
@@ -62,8 +61,8 @@ const char* toString(TerrainNodeState state) {
 }
 
 Status SurfaceTerrainSettings::validate() const {
-  if (!positive(cell_size_m)) return Error(fieldError("cell_size_m", cell_size_m, "a positive number of metres"));
-  if (!positive(fit_radius_m)) return Error(fieldError("fit_radius_m", fit_radius_m, "a positive number of metres"));
+  if (!isPositive(cell_size_m)) return Error(fieldError("cell_size_m", cell_size_m, "a positive number of metres"));
+  if (!isPositive(fit_radius_m)) return Error(fieldError("fit_radius_m", fit_radius_m, "a positive number of metres"));
   if (fit_degree != 1 && fit_degree != 2)
     return Error(fieldError("fit_degree", fit_degree, "1 (plane) or 2 (quadratic)"));
   const int unknowns = fit_degree == 1 ? 3 : 6;
@@ -76,11 +75,11 @@ Status SurfaceTerrainSettings::validate() const {
     return Error(fieldError("min_fit_spread_fraction", min_fit_spread_fraction, "a fraction in [0, 0.3]"));
   if (robust_iterations < 0 || robust_iterations > 10)
     return Error(fieldError("robust_iterations", robust_iterations, "an integer in [0, 10]"));
-  if (!positive(robust_scale_floor_m))
+  if (!isPositive(robust_scale_floor_m))
     return Error(fieldError("robust_scale_floor_m", robust_scale_floor_m, "a positive number of metres"));
-  if (!nonNegative(max_fill_distance_m))
+  if (!isNonNegative(max_fill_distance_m))
     return Error(fieldError("max_fill_distance_m", max_fill_distance_m, "a non-negative number of metres"));
-  if (!nonNegative(fill_slope_sigma_rad))
+  if (!isNonNegative(fill_slope_sigma_rad))
     return Error(fieldError("fill_slope_sigma_rad", fill_slope_sigma_rad, "a non-negative number of radians"));
   if (!std::isfinite(base_height_above_ground_m))
     return Error(fieldError("base_height_above_ground_m", base_height_above_ground_m, "a finite number of metres"));
@@ -93,7 +92,7 @@ Status SurfaceTerrainGrid::validate() const {
   if (nx < 2 || ny < 2)
     return Error("surface terrain grid: " + std::to_string(nx) + " x " + std::to_string(ny) +
                  " nodes, expected at least 2 x 2");
-  if (!positive(cell_size_m)) return Error("surface terrain grid: cell_size_m must be a positive number of metres");
+  if (!isPositive(cell_size_m)) return Error("surface terrain grid: cell_size_m must be a positive number of metres");
   if (!origin_W.allFinite()) return Error("surface terrain grid: origin_W has non-finite coordinates");
   const std::size_t n = size();
   const auto checkSize = [n](std::size_t actual, const char* name) -> Status {
@@ -114,9 +113,9 @@ Status SurfaceTerrainGrid::validate() const {
     if (static_cast<int>(state[k]) > static_cast<int>(TerrainNodeState::Filled))
       return Error(where + ": unknown state " + std::to_string(static_cast<int>(state[k])));
     if (!std::isfinite(height_m[k])) return Error(where + ": non-finite height");
-    if (!nonNegative(fit_rms_m[k])) return Error(where + ": fit_rms_m must be a non-negative number");
-    if (!nonNegative(height_sigma_m[k])) return Error(where + ": height_sigma_m must be a non-negative number");
-    if (!nonNegative(slope_sigma_rad[k])) return Error(where + ": slope_sigma_rad must be a non-negative number");
+    if (!isNonNegative(fit_rms_m[k])) return Error(where + ": fit_rms_m must be a non-negative number");
+    if (!isNonNegative(height_sigma_m[k])) return Error(where + ": height_sigma_m must be a non-negative number");
+    if (!isNonNegative(slope_sigma_rad[k])) return Error(where + ": slope_sigma_rad must be a non-negative number");
   }
   return Status::ok();
 }
