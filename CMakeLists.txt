@@ -8,8 +8,6 @@ include(GNUInstallDirs)
 
 option(TILAM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(TILAM_BUILD_TESTS "Build the test suite" ON)
-set(TILAM_SHARED_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" CACHE PATH
-    "Real third-party data used by tests and benchmarks (read in place, never copied)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)

@@ -100,7 +100,7 @@ TEST(Cli, BenchSimulateWritesJsonWithBothThreadCounts) {
   EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
 }
 
-const fs::path kData = TILAM_SHARED_DATA_DIR;
+const fs::path kData = TILAM_TEST_DATA_DIR;
 
 // Rotation angle (deg) and translation (m) between two 4x4 row-major matrices given as 16 numbers each.
 std::pair<double, double> poseDifference(const std::vector<double>& a, const std::vector<double>& b) {

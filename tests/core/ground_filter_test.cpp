@@ -319,7 +319,7 @@ TEST(GroundFilter, SensorHeightIsTheDensestLayerBelowTheSensor) {
 // sidewalk 48, other-ground 49, lane-marking 60, terrain 72 (Patchwork++'s convention); unlabeled 0, outlier 1
 // and vegetation 70 are not scored.
 
-const fs::path kKitti = fs::path(TILAM_SHARED_DATA_DIR) / "kitti00-semantickitti-6frames";
+const fs::path kKitti = fs::path(TILAM_TEST_DATA_DIR) / "kitti00-semantickitti-6frames";
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -348,7 +348,7 @@ PointCloud readKittiFrame(const std::string& frame) {
 }
 
 TEST(GroundFilter, KittiFramesReachPrecisionAndRecallOf095) {
-  if (!fs::exists(kKitti)) GTEST_SKIP() << kKitti << " is missing";
+  ASSERT_TRUE(fs::exists(kKitti / "000000.label")) << kKitti << " is missing: the frames ship in tests/data";
   for (const char* frame : {"000000", "000001", "000002"}) {
     const PointCloud cloud = readKittiFrame(frame);
     ASSERT_GT(cloud.size(), 100000u) << frame;

@@ -1,4 +1,4 @@
-// Point cloud readers and writers: real third-party files (read in place from TILAM_SHARED_DATA_DIR, checked
+// Point cloud readers and writers: real third-party files (tests/data, TILAM_TEST_DATA_DIR, checked
 // against their READMEs and raw bytes/text), round trips, the 3DTK frame and pose conventions, and every kind
 // of bad input. PCL as an oracle is in cloud_readers_pcl_test.cpp.
 
@@ -25,7 +25,7 @@ using test::writeText;
 
 #define EXPECT_HAS(text, part) EXPECT_NE((text).find(part), std::string::npos) << "in: " << (text)
 
-const fs::path kData = TILAM_SHARED_DATA_DIR;
+const fs::path kData = TILAM_TEST_DATA_DIR;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 LoadedCloud readOk(const fs::path& path, const CloudReadOptions& options = {}) {

@@ -14,7 +14,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(TransformFile, ReadsTheKoide3ReferenceFile) {
-  const fs::path path = fs::path(TILAM_SHARED_DATA_DIR) / "koide3-gicp-pair" / "small_gicp_T_target_source.txt";
+  const fs::path path = fs::path(TILAM_TEST_DATA_DIR) / "koide3-gicp-pair" / "small_gicp_T_target_source.txt";
   auto T = readTransformFile(path);
   ASSERT_TRUE(T) << T.message();
   EXPECT_NEAR(T->translation().x(), 0.488882, 1e-12);

@@ -30,7 +30,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Options {
-  std::string data_dir = (fs::path(TILAM_SOURCE_DIR) / ".." / "shared" / "data").lexically_normal().string();
+  std::string data_dir = "tests/data";
   int repeats = 21;
   std::string json_out;
 };
@@ -177,7 +177,9 @@ void addGroundBench(CLI::App& bench, int& exit_code) {
       "ground",
       "Time the ground filter (one thread) on SemanticKITTI frame 000000 and on a simulated paper-scenario scan,\n"
       "with precision and recall against the true labels and a bare height threshold for reference.");
-  cmd->add_option("--data", o->data_dir, "The shared data directory")->capture_default_str();
+  cmd->add_option("--data", o->data_dir,
+                  "The real data: a TILAM checkout's tests/data (the default is relative to the working directory)")
+      ->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per case (the median is reported)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();
