@@ -1,5 +1,5 @@
-// tilam ground: separates ground from non-ground points (eq. 4-5, DESIGN.md §3.2) and writes the cloud with an
-// integer `ground` field.
+// tilam ground: separates ground from non-ground points (eq. 4-5, docs/method.md §Ground separation) and writes the
+// cloud with an integer `ground` field.
 #include <cctype>
 #include <chrono>
 #include <cstddef>

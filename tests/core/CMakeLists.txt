@@ -25,7 +25,7 @@ tilam_add_test(terrain_tests
   LIBS tilam::core
   LABELS core)
 
-# The architecture check: core/ must not include Qt, VTK or PCL (DESIGN.md §2).
+# The architecture check: core/ must not include Qt, VTK or PCL (docs/architecture.md §Layers).
 add_test(NAME Layering.CoreIncludesNoQtVtkPcl
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
 set_tests_properties(Layering.CoreIncludesNoQtVtkPcl PROPERTIES LABELS core)

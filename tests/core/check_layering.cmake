@@ -1,4 +1,4 @@
-# Fails when a layer includes headers it must not see (DESIGN.md §2: app -> widgets -> drivers -> io -> core).
+# Fails when a layer includes headers it must not see (docs/architecture.md §Layers: app -> widgets -> drivers -> io -> core).
 #   core/                 : no Qt, VTK or PCL anywhere
 #   io/, drivers/ headers : no Qt Widgets, VTK or PCL in public headers (PCL stays inside io/*.cpp)
 # Usage: cmake -DROOT=<source dir> -P check_layering.cmake

@@ -1,5 +1,5 @@
-// Ground separation (eq. 4-5, DESIGN.md §3.2): synthetic scan lines with known ground, the rules that guard
-// against trunks and tree tops, pseudo scan lines, errors, and real SemanticKITTI frames.
+// Ground separation (eq. 4-5, docs/method.md §Ground separation): synthetic scan lines with known ground, the rules
+// that guard against trunks and tree tops, pseudo scan lines, errors, and real SemanticKITTI frames.
 #include "tilam/core/ground/ground_filter.h"
 
 #include <algorithm>

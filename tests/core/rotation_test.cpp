@@ -27,7 +27,7 @@ TEST(Rotation, MatchesAngleAxisProductZYX) {
 }
 
 TEST(Rotation, ErrataEntriesOfPaperMatrixA) {
-  // DESIGN.md §3.4: with the pitch sign of rotation.h, R(0,2) = c(yaw)s(pitch)c(roll) + s(yaw)s(roll) and
+  // docs/method.md §Errata: with the pitch sign of rotation.h, R(0,2) = c(yaw)s(pitch)c(roll) + s(yaw)s(roll) and
   // R(1,1) = s(yaw)s(pitch)s(roll) + c(yaw)c(roll); the paper's alpha is -pitch, so its row 3 is (s alpha, ...).
   const EulerZYX e{0.3, -0.2, 0.1};
   const Eigen::Matrix3d R = rotationFromEuler(e);

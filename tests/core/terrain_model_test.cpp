@@ -1,5 +1,5 @@
-// The terrain-inclination models (DESIGN.md §3.3) against closed forms: a rigid footprint on planes, the 3 x 3
-// least-squares footprint on an analytic surface (implemented here from the formula), finite differences for
+// The terrain-inclination models (docs/method.md §Terrain models) against closed forms: a rigid footprint on planes,
+// the 3 x 3 least-squares footprint on an analytic surface (implemented here from the formula), finite differences for
 // every derivative, and the paper's eq. 6-9 on planes.
 
 #include <algorithm>

@@ -1,4 +1,4 @@
-// Ground separation along scan lines and pseudo scan lines (paper eq. 4-5, DESIGN.md §3.2).
+// Ground separation along scan lines and pseudo scan lines (paper eq. 4-5, docs/method.md §Ground separation).
 #include "tilam/core/ground/ground_filter.h"
 
 #include <algorithm>
@@ -70,7 +70,7 @@ void walkLine(const Entry* begin, const Entry* end, const Vec3& seed, const Grou
     const double rise_r = p->z - r.z;
     if (rise_r * rise_r > limit_slope2 * std::max(horizontalDistance2(r, *p), min_run2)) continue;
     // Eq. 4: |z_i - z_g| <= limit_dz_m, or within limit_dz_m of g carried along the ground's gradient, or
-    // between the two: after an occlusion the ground ahead has kept climbing (DESIGN.md §3.2).
+    // between the two: after an occlusion the ground ahead has kept climbing (docs/method.md §Ground separation).
     const Vec3& g = history.back();
     const double step = p->z - g.z;
     if (std::abs(step) > s.limit_dz_m) {

@@ -1,5 +1,5 @@
 #pragma once
-// Robot geometry (DESIGN.md §3: frames W, B, L).
+// Robot geometry (docs/method.md §Conventions: frames W, B, L).
 
 #include <Eigen/Geometry>
 

@@ -1,5 +1,5 @@
 #pragma once
-// Rigid transforms and the one Euler convention used throughout TILAM (DESIGN.md §3.4).
+// Rigid transforms and the one Euler convention used throughout TILAM (docs/method.md §Conventions).
 //
 // Convention: intrinsic Z-Y'-X'' (yaw, pitch, roll), right-handed rotations about the axes of a
 // forward-left-up body frame (REP-103):
@@ -8,7 +8,7 @@
 //
 // Pitch sign: positive pitch turns the nose DOWN (a right-handed rotation about +y_B, which points left).
 // A robot climbing a slope therefore has negative pitch. The paper's pitch α is nose-up-positive:
-// α_paper = -pitch. Its matrix A of eq. 10 is R_W_B with that sign (and the two typos listed in DESIGN.md).
+// α_paper = -pitch. Its matrix A of eq. 10 is R_W_B with that sign (and the two typos of docs/method.md §Errata).
 //
 // Transforms are Eigen::Isometry3d named by frames: T_W_B maps base coordinates into world coordinates.
 

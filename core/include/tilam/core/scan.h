@@ -1,5 +1,5 @@
 #pragma once
-// Raw turntable scans and their conversion to points (paper eq. 1-3, DESIGN.md §3.1).
+// Raw turntable scans and their conversion to points (paper eq. 1-3, docs/method.md §Scan geometry).
 
 #include <cstdint>
 #include <string_view>

@@ -1,5 +1,5 @@
 #pragma once
-// The session: one recorded or simulated run, the one data model on disk (DESIGN.md §4).
+// The session: one recorded or simulated run, the one data model on disk (docs/architecture.md §Formats).
 // io/ reads and writes it; drivers/sim produces it; the pipeline consumes it.
 
 #include <cstdint>

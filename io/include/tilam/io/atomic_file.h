@@ -1,5 +1,5 @@
 #pragma once
-// Whole-file reads and atomic writes (DESIGN.md §4: writes are temp file + rename).
+// Whole-file reads and atomic writes (docs/architecture.md §Errors: writes are temp file + rename).
 //
 // An atomic write creates a uniquely named temp file next to the target (same directory, so the rename
 // cannot cross file systems), writes it, fsyncs it, renames it over the target and fsyncs the directory.

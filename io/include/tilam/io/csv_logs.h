@@ -1,5 +1,5 @@
 #pragma once
-// The CSV logs of a session (DESIGN.md §4): imu.csv, odom.csv, ground_truth.csv, markers.csv.
+// The CSV logs of a session (docs/architecture.md §Formats): imu.csv, odom.csv, ground_truth.csv, markers.csv.
 //
 // Format: one header line with exactly the column names below, then one comma-separated row per sample;
 // '\n' line ends ("\r\n" is read too), no quoting, no spaces, no comments. Every field must be a whole

@@ -1,5 +1,5 @@
 #pragma once
-// The session directory (DESIGN.md §4): reading, writing and summarising it.
+// The session directory (docs/architecture.md §Formats): reading, writing and summarising it.
 //
 //   session.json      the manifest (format "tilam-session", version kSessionFormatVersion; layout below)
 //   scans/NNN.pcd     one binary PCD per scan (pcd.h), NNN = scan index with at least 3 digits

@@ -1,7 +1,7 @@
 #pragma once
-// Terrain models on disk (DESIGN.md §3.3, §4: results/<method>/terrain/): one versioned JSON file per model,
-// format "tilam-terrain", format_version 1, "kind" "surface" or "paper". Units m and rad; angles in the
-// convention of rotation.h (positive pitch nose down).
+// Terrain models on disk (docs/method.md §Terrain models, docs/architecture.md §Formats: results/<method>/terrain/):
+// one versioned JSON file per model, format "tilam-terrain", format_version 1, "kind" "surface" or "paper". Units m and
+// rad; angles in the convention of rotation.h (positive pitch nose down).
 //
 // surface   settings, footprint, grid (origin_W, cell_size_m, nx, ny) and per node, as ny rows (j = 0 south to
 //           ny - 1 north) of nx values (i = 0 west to nx - 1 east): state (one string per row, a character per

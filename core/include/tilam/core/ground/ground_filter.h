@@ -1,5 +1,5 @@
 #pragma once
-// Ground separation (paper §2.2, eq. 4-5, with the erratum of DESIGN.md §3.2).
+// Ground separation (paper §2.2, eq. 4-5, with the erratum of docs/method.md §Errata).
 //
 // Every scan line is sorted by horizontal range from the sensor and walked outward, starting from a seed on the
 // ground under the sensor. A point is ground when both tests hold against ground ALREADY ACCEPTED on that line
@@ -37,26 +37,25 @@
 namespace tilam {
 
 /// Every knob of classifyGround. The defaults are what the pipeline and `tilam ground` use, the same for the
-/// simulated LMS200 scans (slopes up to about 20 deg, grass) and for KITTI's HDL-64 (roads, curbs).
+/// simulated LMS200 scans (slopes up to about 20 deg, grass) and for KITTI's HDL-64 (roads, curbs); the
+/// measurements behind them are in docs/method.md §Deviations.
 struct GroundFilterSettings {
   /// Eq. 4: height band around the last accepted ground point g (see the file comment), metres. It bounds what
   /// a jump can reach: a crown, a car roof or a wall top seen beyond the ground in front of it lies more than
-  /// this above the band. 0.3 m passes a curb (0.15 m) and grass; 0.5 m costs KITTI 0.7-0.8 points of
-  /// precision (frame 2: 0.985 -> 0.977).
+  /// this above the band. 0.3 m passes a curb (0.15 m) and grass; more lets car roofs and crowns in.
   double limit_dz_m = 0.3;
   /// Eq. 5: largest rise over run |z_i - z_r| / run (0.5 = 27 deg). Above the steepest simulated terrain
-  /// (about 20 deg = 0.36) plus grass over min_run_m, far below a trunk, a wall or a car side. KITTI frame 2:
-  /// 0.4 loses 0.4 points of recall, 0.7 0.4 points of precision.
+  /// (about 20 deg = 0.36) plus grass over min_run_m, far below a trunk, a wall or a car side.
   double limit_slope = 0.5;
   /// Shortest run of the slope test, metres: 0.1 m keeps the foot of a trunk or wall that passes as ground
-  /// below 5 cm; 0.3 m lets 15 cm of every trunk and car side in (KITTI frame 2 precision 0.972, not 0.985).
+  /// below 5 cm (limit_slope * min_run_m); a longer run lets more of every trunk and car side in.
   double min_run_m = 0.1;
   /// Baseline of the ground gradient carried across gaps by eq. 4, metres: long enough that ring-to-ring height
   /// offsets of a LiDAR (2-3 cm) change it by under 0.01, short enough that a line has that much ground before
-  /// its first occlusion (8 m: the simulated 15 deg hillsides' recall drops from 0.995 to 0.971).
+  /// its first occlusion.
   double gradient_run_m = 4.0;
   /// Azimuth width of one pseudo scan line, degrees. A thin wedge is (nearly) one radial profile: 1 deg is 9 cm
-  /// wide at 5 m and 0.9 m at 50 m. On KITTI 0.5 deg and 2 deg each lose 0.2-0.3 points of precision or recall.
+  /// wide at 5 m and 0.9 m at 50 m.
   double pseudo_line_bin_deg = 1.0;
   /// false: ignore cloud.line and always build pseudo scan lines (for clouds whose lines are not radial
   /// profiles, e.g. the rings of a spinning multi-beam LiDAR).

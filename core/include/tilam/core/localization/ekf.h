@@ -1,18 +1,17 @@
 #pragma once
-// The pose EKF of TILAM (DESIGN.md §3.4, the paper's eq. 10-11 with its errata).
+// The pose EKF of TILAM (docs/method.md §EKF, the paper's eq. 10-11 with its errata).
 //
 // State s = [x y z yaw pitch roll bx by bz]: the paper's six -- the base origin in W (metres) and the
 // attitude of B in W in the one convention of rotation.h (ZYX, positive pitch = nose down; the paper's
-// alpha = -pitch) -- plus the three gyro biases (rad/s). The biases are ours: an unmodelled bias of 0.001 rad/s
-// makes the integrated attitude lag the IMU's by about 0.1 deg while the filter believes it to 0.05 deg, and
-// on gentle terrain (slopes changing by 1 deg per metre) the terrain constraint turns that into a 10 cm
-// position error. With the biases estimated (observable at once while the robot stands for a scan) the
-// attitude states are unbiased.
+// alpha = -pitch) -- plus the three gyro biases (rad/s). The biases are ours (docs/method.md §Deviations): an
+// unmodelled gyro bias makes the integrated attitude lag the IMU's while the filter is confident of it, and on
+// gentle terrain the terrain constraint turns that lag into position error. With the biases estimated
+// (observable at once while the robot stands for a scan) the attitude states are unbiased.
 //
 // Prediction (eq. 10): p += dt * R(yaw, pitch, roll) * (v, 0, 0) with v the encoder forward speed (no slip
 // sideways or up, as the paper assumes), and (yaw, pitch, roll) += dt * E(pitch, roll) * (w - b) with w the
 // IMU body rates; b is a slow random walk. E is eulerRatesFromBodyRates: the paper's B with its rows put in
-// state order (DESIGN.md §3.4); the first column of R is the paper's A times (v, 0, 0), derived from the
+// state order (docs/method.md §Errata); the first column of R is the paper's A times (v, 0, 0), derived from the
 // convention rather than copied (A's typos do not touch its first column). The Jacobian F = ds'/ds is
 // analytic.
 //
@@ -85,9 +84,8 @@ struct EkfSettings {
   double terrain_min_angle_sigma_rad = 0.004;
   double terrain_min_height_sigma_m = 0.01;
   /// Horizontal travel between two terrain constraints. The model's error is a smooth function of position
-  /// (its fits span metres), so constraints close together repeat the same error; on the paper's worlds 0.05 m
-  /// made TILAM worse than without the terrain on every seed, 0.5 to 1 m keeps the constraints about
-  /// independent.
+  /// (its fits span metres), so constraints close together repeat the same error; 0.5 to 1 m keeps the
+  /// constraints about independent (docs/method.md §Deviations).
   double terrain_update_spacing_m = 0.5;
   /// Mahalanobis gate of a terrain constraint (chi-square, 3 degrees of freedom, 99.9 %): a prediction this
   /// far from the state (edge of the model, a misfit) is skipped, not applied.

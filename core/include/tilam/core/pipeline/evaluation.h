@@ -1,5 +1,5 @@
 #pragma once
-// Accuracy of an estimated trajectory against ground truth (DESIGN.md §3.7): errors at the markers (the
+// Accuracy of an estimated trajectory against ground truth (docs/method.md §Evaluation): errors at the markers (the
 // paper's Table 1), ATE/RPE over a full ground-truth trajectory, and the convergence period of Table 3.
 //
 // Errors are estimate minus truth, in the world frame W that both share (no alignment: the pipeline's W is

@@ -1,15 +1,15 @@
 #pragma once
-// The operator's map (the inspector's interactive ICP merge, DESIGN.md §3.5): the scans of a session placed at
-// poses and merged one at a time. Each merge is a proposal -- the non-ground points of a scan registered against
-// the non-ground points of the map or of one other scan, exactly as runPipeline registers a scan against its
+// The operator's map (the inspector's interactive ICP merge, docs/method.md §ICP mapping): the scans of a session
+// placed at poses and merged one at a time. Each merge is a proposal -- the non-ground points of a scan registered
+// against the non-ground points of the map or of one other scan, exactly as runPipeline registers a scan against its
 // map -- that the operator inspects and then accepts (or forces) or drops. Accepts can be undone.
 //
 // Ground is separated once per scan, at its initial pose, as runPipeline does (sensor at T_W_B T_B_L, seed at
 // the base origin); the split is kept when the scan moves. Scans are numbered by their position in
 // session.scans; that number is the `line` of every map and scan cloud here.
 //
-// Threading: a MapBuilder is a value over immutable shared snapshots (STYLE.md practice 12). Copies are cheap,
-// const members may run concurrently on any thread (a worker runs propose() on a copy while the GUI keeps its
+// Threading: a MapBuilder is a value over immutable shared snapshots (docs/architecture.md §Threading). Copies are
+// cheap, const members may run concurrently on any thread (a worker runs propose() on a copy while the GUI keeps its
 // own), and accept()/undo() change only the object they are called on.
 
 #include <cstddef>

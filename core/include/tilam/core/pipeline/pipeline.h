@@ -1,5 +1,5 @@
 #pragma once
-// The localization and mapping pipeline (DESIGN.md §3): TILAM and its two baselines over one session.
+// The localization and mapping pipeline (docs/method.md §Pipeline): TILAM and its two baselines over one session.
 //
 //   tilam     the paper's method. The EKF (localization/ekf.h) runs at the IMU rate on encoder speed and IMU
 //             rates, with the IMU attitude and -- between two scans -- the terrain constraint of the model
@@ -17,8 +17,8 @@
 // its map and its run, as if the robot had not stopped there.
 //
 // The same registration engine and settings serve every method. World frame: the base pose at the start of
-// the session is the origin with the IMU's first attitude (DESIGN.md §3; the simulator's ground truth uses the
-// same frame). The first scan is placed there and defines the map; an injected initial error
+// the session is the origin with the IMU's first attitude (docs/method.md §Conventions; the simulator's ground truth
+// uses the same frame). The first scan is placed there and defines the map; an injected initial error
 // (initial_position_error_m, Table 3) is an error of the EKF's state against that map. Scans are processed at the
 // end of their sweep, during which the robot stands still and the EKF averages the IMU attitude.
 
@@ -75,8 +75,8 @@ struct PipelineSettings {
   /// drives about tilam_spacing_m before the next scan, plus the model's 2 m fits and a margin.
   double terrain_radius_m = 10.0;
   /// ... reduced to voxel centroids of this edge first. The turntable scan is very dense next to the robot;
-  /// against 2 m fits on 0.5 m cells, 0.2 m centroids cost nothing in accuracy (0.065 deg RMS pitch against
-  /// 0.072 deg from all points on the paper scenario's first scan) and cut the fit from 0.38 s to 0.03 s.
+  /// against 2 m fits on 0.5 m cells, 0.2 m centroids cost no accuracy and most of the fit's time
+  /// (docs/method.md §Deviations).
   double terrain_voxel_m = 0.2;
   /// Copy the sensor sigmas of the session's manifest into the EKF settings (the recorded sensor models).
   bool ekf_noise_from_session = true;

@@ -1,7 +1,7 @@
 #pragma once
 // The terrain profile of a run: the base's pitch and roll against the distance travelled, next to what a
-// terrain model predicts there (the report's pitch/roll plot; DESIGN.md §3.3 for the model, rotation.h for the
-// angles: ZYX yaw, pitch, roll, positive pitch = nose down, so a climb has negative pitch).
+// terrain model predicts there (the report's pitch/roll plot; the models: docs/method.md §Terrain models; the
+// angles: rotation.h, ZYX yaw, pitch, roll, positive pitch = nose down, so a climb has negative pitch).
 
 #include <optional>
 #include <vector>

@@ -108,9 +108,8 @@ class KdTree {
 
 /// The cached k-d tree as a search object over an ICP run: one leaf cache entry per query slot (per source
 /// point), kept across iterations. Concurrent calls are safe as long as they use different slots.
-/// Measured on the koide3 pair along an ICP-like sequence (2.7k to 69k target points), it is 0 to 10 % slower
-/// than the plain search: the descent it saves is cheap next to the backtracking both do, and the plain
-/// search prunes with incremental cell distances while the climb recomputes them.
+/// It saves the descent from the root, which is cheap next to the backtracking both searches do; on real
+/// scans it is not faster than the plain search (docs/method.md §Deviations).
 class CachedKdTree {
  public:
   CachedKdTree(const KdTree& tree, std::size_t num_slots) : tree_(&tree), leaves_(num_slots, KdTree::kNoLeaf) {}

@@ -1,5 +1,5 @@
 #pragma once
-// Rigid registration of two point clouds (ICP): point-to-point, point-to-plane and GICP (DESIGN.md §3.5).
+// Rigid registration of two point clouds (ICP): point-to-point, point-to-plane and GICP (docs/method.md §ICP mapping).
 //
 // Pipeline: voxel reduction (optionally a coarse level first), a k-d tree over the target, per-point normals or
 // covariances, then robust Gauss-Newton / Levenberg-Marquardt on SE(3) with nearest-neighbour correspondences,
@@ -61,28 +61,26 @@ const char* toString(Optimizer optimizer);        ///< "gn", "lm"
 [[nodiscard]] Status fromString(std::string_view text, NeighborSearch& out);
 [[nodiscard]] Status fromString(std::string_view text, Optimizer& out);
 
-/// Every knob of registerClouds. The defaults are what `tilam merge` uses. They were chosen on the real pairs in
-/// ../shared/data (koide3 outdoor LiDAR, 69k points; libpointmatcher car scans, 25k points, 14 deg apart): both
-/// land within 1 cm and 0.11 deg of their references from the identity, in about 17 ms (koide3, 2 cores).
+/// Every knob of registerClouds. The defaults are what `tilam merge` uses; they were chosen on the real pairs in
+/// tests/data (the measurements behind each: docs/method.md §Deviations; current timings and errors: README).
 struct RegistrationSettings {
   RegistrationMetric metric = RegistrationMetric::Gicp;
 
   // Preprocessing (of target and source alike).
-  /// Fine-level voxel edge; 0 = use the points as they are. 0.2 m: 0.25 m moves the koide3 result by 0.2 deg,
-  /// 0.1 m doubles the time for 0.1 deg.
+  /// Fine-level voxel edge; 0 = use the points as they are.
   double voxel_size_m = 0.2;
-  /// A coarse level is solved first (few points, wide basin): it halves the fine iterations of the car pair.
+  /// A coarse level is solved first (few points, wide basin): fewer fine iterations from a poor guess.
   /// 0 = no coarse level. Skipped when it would keep fewer than num_neighbors points.
   double coarse_voxel_size_m = 1.0;
-  int num_neighbors = 10;       ///< k for normals / covariances (20 blurs 0.2 m voxels: +0.2 deg on koide3)
+  int num_neighbors = 10;       ///< k for normals / covariances (more neighbours blur 0.2 m voxels)
   double plane_epsilon = 1e-3;  ///< GICP covariance eigenvalues (1, 1, plane_epsilon), as small_gicp
 
   // Correspondences.
   double max_correspondence_m = 1.0;         ///< fine level: pairs farther apart are not used
   double coarse_max_correspondence_m = 2.5;  ///< coarse level
-  /// Both give identical correspondences; the plain search measured 5 to 10 % faster here (see kdtree.h).
+  /// Both give identical correspondences; the cached one is not faster (docs/method.md §Deviations).
   NeighborSearch search = NeighborSearch::KdTree;
-  /// Cauchy at 0.1 m brings the car pair from 8 cm to 1 cm off its reference (moving objects, clutter).
+  /// The robust kernel down-weights moving objects and clutter beyond kernel_scale_m.
   RobustKernel kernel = RobustKernel::Cauchy;
   double kernel_scale_m = 0.1;         ///< Huber / Cauchy scale at the fine level
   double coarse_kernel_scale_m = 0.5;  ///< at the coarse level (far from the solution a tight kernel stalls)
@@ -95,14 +93,14 @@ struct RegistrationSettings {
   int num_threads = 0;  ///< threads of the TBB arena created for the call; 0 = all cores
 
   // Quality gate (RegistrationResult::accepted).
-  /// Fraction of the reduced source points with a correspondence within max_correspondence_m. The real pairs
-  /// reach 0.94 to 0.99; half-overlapping scans about 0.5.
+  /// Fraction of the reduced source points with a correspondence within max_correspondence_m (what well
+  /// overlapping pairs reach: docs/method.md §Deviations).
   double min_inlier_ratio = 0.3;
-  /// RMS correspondence distance over inliers. It includes the sampling distance of the two clouds: the real
-  /// pairs give 0.21 to 0.27 m at 0.2 m voxels and max_correspondence_m = 1.
+  /// RMS correspondence distance over inliers. It includes the sampling distance of the two clouds, so it is
+  /// well above the alignment error.
   double max_rms_m = 0.5;
-  /// Smallest over largest eigenvalue of the scaled information (RegistrationResult::information_ratio): a
-  /// corridor gives 0.002 to 0.003 (point-to-plane, GICP), the real outdoor and urban pairs 0.05 to 0.2.
+  /// Smallest over largest eigenvalue of the scaled information (RegistrationResult::information_ratio): near
+  /// 0 in a corridor (point-to-plane, GICP), far above this for outdoor and urban scenes.
   /// Point-to-point's information has full rank on any scene, so this cannot catch its degeneracies.
   double min_information_ratio = 0.01;
 

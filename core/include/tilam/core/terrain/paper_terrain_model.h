@@ -51,9 +51,9 @@ namespace tilam {
 struct PaperTerrainSettings {
   /// Arc length between successive triangles (paper: the path is divided into parts of l = 15 cm).
   double step_m = 0.15;
-  /// Radius of the corner-height fits (the paper does not say). 0.5 m: on simulated scans (3 seeds, next 6 m
-  /// of path) 0.25 m let a few corners with little data swing single predictions by up to 7 deg; 0.5 m and
-  /// 1 m both give 0.4-0.8 deg RMS, which is the limit of the three lines, not of the corners.
+  /// Radius of the corner-height fits (the paper does not say). 0.5 m: smaller radii let corners with little
+  /// data swing single predictions; larger ones gain nothing, the three lines being the limit
+  /// (docs/method.md §Deviations).
   double corner_radius_m = 0.5;
   /// Fewest ground points within corner_radius_m for a corner height.
   int min_points_per_corner = 6;

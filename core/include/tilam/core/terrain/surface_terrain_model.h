@@ -1,6 +1,6 @@
 #pragma once
-// The default robot-terrain inclination model (DESIGN.md §3.3): a height surface fitted to the ground points of
-// one scan, and a rigid footprint standing on it.
+// The default robot-terrain inclination model (docs/method.md §Terrain models): a height surface fitted to the ground
+// points of one scan, and a rigid footprint standing on it.
 //
 // Surface. A regular grid of nodes over the ground points' x-y bounding box grown by max_fill_distance_m. Each
 // node's height comes from a local least-squares fit of the points within fit_radius_m R: a quadratic
@@ -15,8 +15,8 @@
 // behind obstacles and the gaps between the far rings of a turntable scan. Farther nodes are Uncovered.
 // Node sigmas: the sandwich standard errors of a and of (b, c); a filled node adds fill_slope_sigma_rad to the
 // slope and fill_slope_sigma_rad * (distance to the nearest point) to the height, in quadrature. They are
-// statistical errors that ignore the spatial correlation of the grass: on simulated scans the actual pitch/roll
-// errors were 1-3 times the predicted sigma (a consumer should add its own floor, as the EKF does).
+// statistical errors that ignore the spatial correlation of the grass, so they understate the actual pitch/roll
+// errors (docs/method.md §Deviations); a consumer should add its own floor, as the EKF does.
 //
 // Interpolant. Bicubic Hermite patches over the cells with node derivatives by finite differences of the node
 // heights (central, one-sided next to uncovered nodes): Catmull-Rom inside the covered area. Heights and
@@ -49,15 +49,12 @@ namespace tilam {
 
 /// Every knob of SurfaceTerrainModel::build. The footprint comes from the RobotGeometry passed with it.
 ///
-/// The defaults were chosen on simulated scans (default world and path, seeds 1-3, scans at 0 and 6 m, ~35k
-/// ground points each; tests/drivers/terrain_sim_test.cpp) against the simulator's contact model along the next
-/// 6 m of path: pitch/roll error RMS 0.02-0.06 deg, worst 0.06-0.17 deg, z within 2.4 mm. A plane fit of
-/// radius 1 m gave 0.04-0.11 / 0.1-0.5 deg, radius 0.5 m 0.1-0.2 / 0.4-1.0 deg (the grass, +-2 cm at 0.1-0.5 m
-/// wavelengths, and the sparse far rings of the scan).
+/// The defaults were chosen on simulated scans (tests/drivers/terrain_sim_test.cpp) against the simulator's
+/// contact model along the next 6 m of path; the measurements, with those of the smaller plane fits that the
+/// grass and the sparse far rings of the scan spoil, are in docs/method.md §Deviations.
 struct SurfaceTerrainSettings {
-  /// Node spacing. 0.5 m: the surface is smooth at the fit radius, so finer nodes (0.25 m) changed the
-  /// simulated errors by under 0.01 deg at four times the cost; Catmull-Rom's slope error on a hill of
-  /// sigma 2.5 m is ~(c / sigma)² / 3 = 1.3 % of its slope.
+  /// Node spacing. 0.5 m: the surface is smooth at the fit radius, so finer nodes cost more and gain nothing
+  /// measurable; Catmull-Rom's slope error on a hill of sigma 2.5 m is ~(c / sigma)² / 3 = 1.3 % of its slope.
   double cell_size_m = 0.5;
   /// Radius of a node's fit. 2 m: the soil the wheels feel is smooth at metres (hills sigma >= 2.5 m), the
   /// grass and the range noise are not; a quadratic fit keeps the hills' curvature, which biases a plane fit
@@ -80,9 +77,9 @@ struct SurfaceTerrainSettings {
   /// gaps between the far rings of a scan (1.7 m apart at 10 m range for a laser 0.5 m high with 0.5 deg
   /// beam steps) are bridged.
   double max_fill_distance_m = 3.0;
-  /// Model uncertainty of a filled node (see the header comment). 0.01 rad (0.6 deg): on the simulated scans the
-  /// filled nodes along the path were as good as the measured ones (0.02-0.07 deg RMS); this still marks a
-  /// filled hole as less certain than measured ground without making it useless next to the EKF's own floor.
+  /// Model uncertainty of a filled node (see the header comment). 0.01 rad (0.6 deg): filled nodes along the
+  /// simulated paths were as good as measured ones; this still marks a filled hole as less certain than
+  /// measured ground without making it useless next to the EKF's own floor.
   double fill_slope_sigma_rad = 0.01;
   /// Height of the base origin above the surface, vertical (0 for the simulator, whose base origin is on the
   /// wheel contact plane).

@@ -1,6 +1,6 @@
 #pragma once
-// The robot-terrain inclination model (DESIGN.md §3.3): what the terrain says about the attitude (and height)
-// of the robot standing at a place. Two implementations: SurfaceTerrainModel (surface_terrain_model.h, the
+// The robot-terrain inclination model (docs/method.md §Terrain models): what the terrain says about the attitude (and
+// height) of the robot standing at a place. Two implementations: SurfaceTerrainModel (surface_terrain_model.h, the
 // default: a fitted height surface and a rigid footprint on it) and PaperTerrainModel (paper_terrain_model.h:
 // the paper's triangles along the planned path and linear fits, eq. 6-9).
 //
@@ -29,7 +29,7 @@ struct TerrainPrediction {
   Eigen::Vector4d sigma = Eigen::Vector4d::Zero();
 };
 
-/// A robot-terrain inclination model (DESIGN.md §3.3), immutable, thread-safe.
+/// A robot-terrain inclination model (docs/method.md §Terrain models), immutable, thread-safe.
 class TerrainModel {
  public:
   virtual ~TerrainModel() = default;

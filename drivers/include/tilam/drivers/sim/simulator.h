@@ -1,5 +1,5 @@
 #pragma once
-// The simulator (DESIGN.md §5): a virtual robot that drives stop-scan-go along a planned path over a
+// The simulator (docs/method.md §Simulator): a virtual robot that drives stop-scan-go along a planned path over a
 // generated outdoor world and records a complete tilam::Session with ground truth. Deterministic: the same
 // config gives bit-identical sessions, whatever the number of threads.
 //

@@ -1,5 +1,5 @@
 #pragma once
-// The simulated outdoor world (DESIGN.md §5): a smooth hilly terrain with grass roughness, trees (trunks
+// The simulated outdoor world (docs/method.md §Simulator): a smooth hilly terrain with grass roughness, trees (trunks
 // with crowns), an optional wall, and fast ray casting against all of it. World frame W: x east, y north,
 // z up, metres.
 
