@@ -14,7 +14,14 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(TBB REQUIRED)
-find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Network SerialPort WebSockets Charts Test)
+# Qt: only the modules something uses (the live mode and the device drivers will add theirs).
+find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Charts)
+# VTK: the inspector's views (widgets, privately) and the two places that set VTK's OpenGL surface format.
+set(TILAM_VTK_COMPONENTS CommonCore CommonDataModel FiltersCore GUISupportQt InteractionStyle IOImage RenderingCore
+                         RenderingOpenGL2 RenderingFreeType RenderingAnnotation)
+find_package(VTK 9.1 REQUIRED COMPONENTS ${TILAM_VTK_COMPONENTS})
+list(TRANSFORM TILAM_VTK_COMPONENTS PREPEND "VTK::" OUTPUT_VARIABLE TILAM_VTK_MODULES)
+include(TilamPcl)
 
 add_subdirectory(core)
 add_subdirectory(io)
@@ -24,6 +31,7 @@ add_subdirectory(app)
 add_subdirectory(resources)
 
 if(TILAM_BUILD_TESTS)
+  find_package(Qt5 5.15 REQUIRED COMPONENTS Test)
   enable_testing()
   add_subdirectory(tests)
 endif()

@@ -1,48 +1,54 @@
-# Executables: thin wiring over the libraries.
+# Executables: thin wiring over the libraries. Each links exactly the layers it includes
+# (tests/core/check_link_graph.cmake checks it).
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tilam/app/version.h @ONLY)
 
 add_library(tilam_app_common INTERFACE)
 target_include_directories(tilam_app_common INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated
                                                       ${CMAKE_CURRENT_SOURCE_DIR})
 
-# The peers of `tilam bench registration`: PCL's ICP and GICP, kept in their own library so that PCL's
-# headers and definitions reach only pcl_peers.cpp.
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters registration)
-add_library(tilam_bench_pcl STATIC cli/bench/pcl_peers.cpp)
-tilam_target_defaults(tilam_bench_pcl)
-target_include_directories(tilam_bench_pcl PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(tilam_bench_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(tilam_bench_pcl PRIVATE ${PCL_DEFINITIONS})
-# GCC 12 reports a false -Warray-bounds inside PCL's GICP templates (Eigen float SSE loads in xmmintrin.h).
-target_compile_options(tilam_bench_pcl PRIVATE $<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>)
-target_link_libraries(tilam_bench_pcl PUBLIC tilam::core PRIVATE ${PCL_LIBRARIES})
+# What the command-line executables share: exit codes and the progress bar, registration results as JSON.
+add_library(tilam_cli_common STATIC cli/console.cpp cli/registration_json.cpp)
+tilam_target_defaults(tilam_cli_common)
+target_link_libraries(tilam_cli_common PUBLIC tilam::core tilam_app_common nlohmann_json::nlohmann_json)
 
-# tilam: the command line (batch parity with the GUI).
+# tilam: the command line (batch parity with the GUI). No PCL, no VTK, no Qt: it starts in milliseconds.
 add_executable(tilam
   cli/main.cpp
   cli/bench/ground_bench.cpp
-  cli/bench/registration_bench.cpp
-  cli/bench/registration_cases.cpp
+  cli/bench/peers.cpp
   cli/bench_command.cpp
-  cli/console.cpp
   cli/export_command.cpp
   cli/ground_command.cpp
   cli/info_command.cpp
   cli/merge_command.cpp
   cli/process_command.cpp
-  cli/registration_json.cpp
   cli/simulate_command.cpp
 )
 tilam_target_defaults(tilam)
-target_compile_definitions(tilam PRIVATE TILAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(tilam PRIVATE tilam::drivers tilam_bench_pcl tilam_app_common CLI11::CLI11
-                                    nlohmann_json::nlohmann_json TBB::tbb)
+target_link_libraries(tilam PRIVATE tilam::core tilam::io tilam::drivers tilam_cli_common CLI11::CLI11 TBB::tbb)
+
+# tilam-bench-peers: the benchmarks whose peers need PCL (and Open3D's Python package), run by
+# `tilam bench registration` and `tilam bench startup`. Installed in libexec, beside tilam in the build tree.
+add_executable(tilam-bench-peers
+  bench_peers/main.cpp
+  bench_peers/pcl_peers.cpp
+  bench_peers/registration_bench.cpp
+  bench_peers/registration_cases.cpp
+)
+tilam_target_defaults(tilam-bench-peers)
+# GCC 12 reports a false -Warray-bounds inside PCL's GICP templates (Eigen float SSE loads in xmmintrin.h).
+set_source_files_properties(bench_peers/pcl_peers.cpp PROPERTIES COMPILE_OPTIONS
+                            "$<$<CXX_COMPILER_ID:GNU>:-Wno-array-bounds>")
+target_link_libraries(tilam-bench-peers PRIVATE tilam::core tilam::io tilam::drivers tilam_cli_common tilam::pcl
+                                                CLI11::CLI11)
+configure_file(bench_peers/open3d_registration.py ${CMAKE_CURRENT_BINARY_DIR}/open3d_registration.py COPYONLY)
 
 # tilam-inspector: the desktop application.
 add_executable(tilam-inspector inspector/main.cpp inspector/render_bench.cpp)
 tilam_target_defaults(tilam-inspector)
-target_link_libraries(tilam-inspector PRIVATE tilam::widgets tilam_app_common CLI11::CLI11
-                                              nlohmann_json::nlohmann_json)
+target_link_libraries(tilam-inspector PRIVATE tilam::io tilam::widgets tilam_app_common CLI11::CLI11
+                                              nlohmann_json::nlohmann_json VTK::GUISupportQt)
 
 install(TARGETS tilam tilam-inspector RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(PROGRAMS cli/bench/open3d_registration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tilam)
+install(TARGETS tilam-bench-peers RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/tilam)
+install(PROGRAMS bench_peers/open3d_registration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tilam)

@@ -1,11 +1,14 @@
 # The one place where target defaults are applied.
 
-# tilam_target_defaults(<target>): C++17, the project's warning set, warnings as errors when TILAM_WERROR.
+# tilam_target_defaults(<target>): C++17, the project's warning set, warnings as errors when TILAM_WERROR,
+# and source paths (assertion messages, __FILE__) relative to the source tree, so that no binary embeds the
+# directory it was built in.
 function(tilam_target_defaults target)
   target_compile_features(${target} PUBLIC cxx_std_17)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TILAM_WERROR}>:-Werror>)
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic $<$<BOOL:${TILAM_WERROR}>:-Werror>
+                                             -ffile-prefix-map=${PROJECT_SOURCE_DIR}/=)
   endif()
 endfunction()
 

@@ -7,4 +7,4 @@ tilam_library(drivers SOURCES
   src/sim/world.cpp
   src/sim/world_generator.cpp
 )
-target_link_libraries(tilam_drivers PUBLIC tilam::io PRIVATE TBB::tbb)
+target_link_libraries(tilam_drivers PUBLIC tilam::core PRIVATE TBB::tbb)

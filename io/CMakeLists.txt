@@ -1,8 +1,9 @@
-# tilam::io -- file formats and the session store. PCL is a private dependency: its headers stay in .cpp files
-# (today only pcd.cpp, for PCL's LZF decompressor).
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
-# OpenCV (private) encodes the terrain images: PNGs (terrain_store.cpp), the height TIFF (terrain_export.cpp).
-find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
+# tilam::io -- file formats and the session store. Its dependencies are private and small, so that `tilam`
+# starts fast: liblzf expands binary_compressed PCD files (pcd.cpp), libpng and libtiff encode the terrain
+# images (terrain_image.cpp), nlohmann-json reads and writes the JSON files.
+find_package(liblzf 3.6 REQUIRED)
+find_package(PNG 1.6 REQUIRED)
+find_package(TIFF 4.5 REQUIRED)
 
 tilam_library(io SOURCES
   src/atomic_file.cpp
@@ -17,6 +18,7 @@ tilam_library(io SOURCES
   src/session_manifest.cpp
   src/session_store.cpp
   src/terrain_export.cpp
+  src/terrain_image.cpp
   src/terrain_store.cpp
   src/text.cpp
   src/trajectory_export.cpp
@@ -25,6 +27,4 @@ tilam_library(io SOURCES
 )
 target_link_libraries(tilam_io
   PUBLIC tilam::core
-  PRIVATE nlohmann_json::nlohmann_json ${PCL_LIBRARIES} opencv_core opencv_imgcodecs)
-target_include_directories(tilam_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS})
-target_compile_definitions(tilam_io PRIVATE ${PCL_DEFINITIONS})
+  PRIVATE nlohmann_json::nlohmann_json liblzf::liblzf PNG::PNG TIFF::TIFF)

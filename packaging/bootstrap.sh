@@ -8,7 +8,7 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config clang-format dpkg-dev file git
   # libraries
-  libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev libtbb-dev
+  libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev libtbb-dev liblzf-dev libpng-dev libtiff-dev
   libpcl-dev libvtk9-dev libvtk9-qt-dev libopencv-dev
   qtbase5-dev libqt5serialport5-dev libqt5websockets5-dev libqt5charts5-dev
   libprotobuf-dev protobuf-compiler

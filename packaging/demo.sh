@@ -9,7 +9,8 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 packaging/bootstrap.sh
 
 cmake --preset release
-cmake --build --preset release -j "$(nproc)"
+# Only what the demo runs: the command line and the inspector (the tests are packaging/test.sh's job).
+cmake --build --preset release -j "$(nproc)" --target tilam tilam-inspector
 bin=build/release/app
 
 "${bin}/tilam" simulate --scenario paper --seed 1 --out demo-session --force

@@ -1,7 +1,6 @@
-# tilam::widgets -- Qt5 Widgets + VTK views. The only library besides app/ that sees Qt Widgets or VTK.
-find_package(VTK 9.1 REQUIRED COMPONENTS
-  CommonCore CommonDataModel FiltersCore GUISupportQt InteractionStyle IOImage RenderingCore RenderingOpenGL2
-  RenderingFreeType RenderingAnnotation)
+# tilam::widgets -- Qt5 Widgets + VTK views. The only library besides app/ that sees Qt Widgets or VTK. Its
+# public headers show Qt Widgets and core types only: VTK (behind SceneView's pimpl), Qt Charts and io are
+# private.
 
 set(CMAKE_AUTOMOC ON)
 tilam_library(widgets SOURCES
@@ -25,5 +24,6 @@ tilam_library(widgets SOURCES
   src/task_runner.cpp
 )
 target_link_libraries(tilam_widgets
-  PUBLIC tilam::drivers Qt5::Widgets Qt5::Charts ${VTK_LIBRARIES})
-vtk_module_autoinit(TARGETS tilam_widgets MODULES ${VTK_LIBRARIES})
+  PUBLIC tilam::core Qt5::Widgets
+  PRIVATE tilam::io Qt5::Charts ${TILAM_VTK_MODULES})
+vtk_module_autoinit(TARGETS tilam_widgets MODULES ${TILAM_VTK_MODULES})

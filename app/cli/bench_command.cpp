@@ -14,7 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli/bench/ground_bench.h"
-#include "cli/bench/registration_bench.h"
+#include "cli/bench/peers.h"
 #include "cli/bench/timing.h"
 #include "cli/commands.h"
 #include "cli/console.h"
@@ -104,6 +104,7 @@ void addBenchCommand(CLI::App& app, int& exit_code) {
 
   bench::addRegistrationBench(*bench, exit_code);
   bench::addGroundBench(*bench, exit_code);
+  bench::addStartupBench(*bench, exit_code);
 }
 
 }  // namespace tilam::cli

@@ -14,6 +14,15 @@ nlohmann::ordered_json matrixJson(const Eigen::Isometry3d& T) {
   return rows;
 }
 
+PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b) {
+  const Eigen::Matrix4d delta = T_a.matrix().inverse() * T_b.matrix();
+  const Eigen::Matrix3d R = delta.topLeftCorner<3, 3>();
+  // atan2 of the sine (from the skew part) and cosine (from the trace): well conditioned near 0 and pi.
+  const Eigen::Vector3d axis(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
+  const double angle = std::atan2(0.5 * axis.norm(), 0.5 * (R.trace() - 1.0));
+  return {delta.topRightCorner<3, 1>().norm(), angle * 180.0 / M_PI};
+}
+
 nlohmann::ordered_json registrationResultJson(const RegistrationResult& r) {
   nlohmann::ordered_json information = nlohmann::json::array();
   for (int i = 0; i < 6; ++i) {

@@ -1,5 +1,5 @@
 #pragma once
-// How the command line shows a RegistrationResult (merge and bench share it).
+// How the command line shows a RegistrationResult and compares transforms (merge and the benches share it).
 
 #include <string>
 
@@ -14,6 +14,13 @@ nlohmann::ordered_json matrixJson(const Eigen::Isometry3d& T);
 
 /// Every field of the result.
 nlohmann::ordered_json registrationResultJson(const RegistrationResult& r);
+
+/// Translation (metres) and rotation (degrees) of T_a^-1 T_b.
+struct PoseError {
+  double translation_m = 0.0;
+  double rotation_deg = 0.0;
+};
+PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b);
 
 /// A few human-readable lines: the transform, its pose form and the quality numbers.
 std::string describeRegistration(const RegistrationResult& r);

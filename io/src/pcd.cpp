@@ -1,16 +1,16 @@
 // PCD reading and writing (see pcd.h). The codec is our own so that every size is checked before use, bad
-// values are errors (PCL's ascii reader turns "abc" into 0) and nothing is printed; PCL supplies only the
-// LZF decompressor of binary_compressed files. tests/io checks both directions against PCL's own reader
-// and writer.
+// values are errors (PCL's ascii reader turns "abc" into 0) and nothing is printed; liblzf (the library PCL's
+// own LZF code comes from) expands binary_compressed files. tests/io checks both directions against PCL's own
+// reader and writer.
 
 #include "tilam/io/pcd.h"
-
-#include <pcl/io/lzf.h>
 
 #include <cmath>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+
+#include <lzf.h>
 
 #include "pcd_codec.h"
 #include "text.h"
@@ -393,10 +393,10 @@ Result<PcdColumns> decodePcdColumns(std::string_view bytes, std::string_view sou
     const std::uint32_t compressed_size = readU32(bytes.data() + h.data_offset);
     const std::uint32_t uncompressed_size = readU32(bytes.data() + h.data_offset + 4);
     std::vector<char> decompressed(uncompressed_size);
-    // lzfDecompress reads one byte even for empty input: only call it when there is something to expand.
+    // lzf_decompress reads one byte even for empty input: only call it when there is something to expand.
     const unsigned got = compressed_size == 0 ? 0u
-                                              : pcl::lzfDecompress(bytes.data() + h.data_offset + 8, compressed_size,
-                                                                   decompressed.data(), uncompressed_size);
+                                              : lzf_decompress(bytes.data() + h.data_offset + 8, compressed_size,
+                                                               decompressed.data(), uncompressed_size);
     if (got != uncompressed_size)
       return Error(std::string(source) + ": byte " + std::to_string(h.data_offset + 8) +
                    ": corrupt binary_compressed data: " + std::to_string(compressed_size) +

@@ -21,13 +21,13 @@ Status writeTerrainHeightTiff(const std::filesystem::path& tiff_path, const Surf
   if (ext != ".tif" && ext != ".tiff")
     return Error(tiff_path.string() + ": a height TIFF needs the extension .tif or .tiff");
   const SurfaceTerrainGrid& grid = model.grid();
-  const cv::Mat image = io_detail::northUpImage<float>(
-      grid, CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()), [&](int i, int j) -> std::optional<float> {
+  const io_detail::Raster<float> image = io_detail::northUpImage<float>(
+      grid, std::numeric_limits<float>::quiet_NaN(), [&](int i, int j) -> std::optional<float> {
         const std::size_t k = grid.index(i, j);
         if (grid.state[k] == TerrainNodeState::Uncovered) return std::nullopt;
         return static_cast<float>(grid.height_m[k]);
       });
-  auto tiff = io_detail::encodeImage(image, ".tiff", "TIFF", tiff_path);
+  auto tiff = io_detail::encodeFloatTiff(image, tiff_path);
   if (!tiff) return tiff.error();
 
   // ESRI world file: A, D, B, E, C, F (x' = A c + B r + C, y' = D c + E r + F, (c, r) the pixel).

@@ -1,48 +1,56 @@
 #pragma once
-// Internal: a surface terrain grid as an OpenCV image, and OpenCV's encoders as Results. Shared by the terrain
-// store's PNG images (terrain_store.cpp) and the height TIFF (terrain_export.cpp). Not installed.
+// Internal: a surface terrain grid as a raster image, and its PNG and TIFF encodings (libpng, libtiff) as
+// Results. Shared by the terrain store's PNG images (terrain_store.cpp) and the height TIFF
+// (terrain_export.cpp). Not installed.
 
+#include <array>
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <opencv2/core.hpp>
-#include <opencv2/imgcodecs.hpp>
 
 #include "tilam/core/result.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
 
 namespace tilam::io_detail {
 
+/// A row-major raster of `width` x `height` pixels, row 0 on top.
+template <class Pixel>
+struct Raster {
+  int width = 0, height = 0;
+  std::vector<Pixel> pixels;
+
+  Raster(int w, int h, const Pixel& background)
+      : width(w), height(h), pixels(static_cast<std::size_t>(w) * static_cast<std::size_t>(h), background) {}
+  Pixel& at(int row, int col) { return pixels[static_cast<std::size_t>(row) * width + col]; }
+};
+
+/// An 8-bit red, green, blue pixel.
+using Rgb8 = std::array<std::uint8_t, 3>;
+
 /// The grid as an image with north up: image row r is grid row j = ny - 1 - r, column c is i. Every pixel
 /// starts as `background`; `pixel(i, j)` gives the std::optional<Pixel> of node (i, j) (nullopt keeps the
-/// background). Pixel is the cv::Mat element type of `cv_type` (std::uint16_t for CV_16UC1, ...).
+/// background).
 template <class Pixel, class PixelOf>
-cv::Mat northUpImage(const SurfaceTerrainGrid& grid, int cv_type, const cv::Scalar& background, PixelOf pixel) {
-  cv::Mat image(grid.ny, grid.nx, cv_type, background);
+Raster<Pixel> northUpImage(const SurfaceTerrainGrid& grid, const Pixel& background, PixelOf pixel) {
+  Raster<Pixel> image(grid.nx, grid.ny, background);
   for (int j = 0; j < grid.ny; ++j) {
     for (int i = 0; i < grid.nx; ++i) {
       const std::optional<Pixel> value = pixel(i, j);
-      if (value) image.at<Pixel>(grid.ny - 1 - j, i) = *value;
+      if (value) image.at(grid.ny - 1 - j, i) = *value;
     }
   }
   return image;
 }
 
-/// The bytes of `image` encoded by cv::imencode for `extension` (".png", ".tiff"); `format` ("PNG") and `path`
-/// name the image in errors.
-inline Result<std::string> encodeImage(const cv::Mat& image, const std::string& extension, const char* format,
-                                       const std::filesystem::path& path,
-                                       const std::vector<int>& params = std::vector<int>()) {
-  std::vector<std::uint8_t> bytes;
-  try {
-    if (!cv::imencode(extension, image, bytes, params))
-      return Error(path.string() + ": OpenCV could not encode the " + format + " image");
-  } catch (const cv::Exception& e) {
-    return Error(path.string() + ": OpenCV could not encode the " + format + " image: " + e.what());
-  }
-  return std::string(bytes.begin(), bytes.end());
-}
+/// PNG bytes of a 16-bit grey image (values written unchanged). `path` names the image in errors.
+Result<std::string> encodePng(const Raster<std::uint16_t>& image, const std::filesystem::path& path);
+
+/// PNG bytes of an 8-bit RGB image.
+Result<std::string> encodePng(const Raster<Rgb8>& image, const std::filesystem::path& path);
+
+/// Baseline TIFF bytes of a single-channel 32-bit IEEE float image (uncompressed, one strip per row).
+Result<std::string> encodeFloatTiff(const Raster<float>& image, const std::filesystem::path& path);
 
 }  // namespace tilam::io_detail

@@ -12,7 +12,6 @@
 #include <vector>
 
 #include <nlohmann/json.hpp>
-#include <opencv2/core.hpp>
 
 #include "json_document.h"
 #include "terrain_image.h"
@@ -126,7 +125,7 @@ ordered_json rows(const SurfaceTerrainGrid& grid, const std::vector<T>& values) 
 
 // The height image and its encoding: value 0 uncovered, 1..65535 from the lowest to the highest covered node.
 struct HeightImage {
-  cv::Mat image;
+  io_detail::Raster<std::uint16_t> image{0, 0, 0};
   double offset_m = 0.0;
   double scale_m = 1.0;
 };
@@ -140,38 +139,33 @@ HeightImage heightImage(const SurfaceTerrainGrid& grid) {
   }
   HeightImage out;
   if (!(lo <= hi)) {  // nothing covered
-    out.image = cv::Mat(grid.ny, grid.nx, CV_16UC1, cv::Scalar(0));
+    out.image = io_detail::Raster<std::uint16_t>(grid.nx, grid.ny, 0);
     return out;
   }
   // A flat model still gets a positive scale (1 micrometre).
   out.scale_m = hi > lo ? (hi - lo) / 65534.0 : 1e-6;
   out.offset_m = lo - out.scale_m;
-  out.image = io_detail::northUpImage<std::uint16_t>(
-      grid, CV_16UC1, cv::Scalar(0), [&](int i, int j) -> std::optional<std::uint16_t> {
-        const std::size_t k = grid.index(i, j);
-        if (grid.state[k] == TerrainNodeState::Uncovered) return std::nullopt;
-        const double v = 1.0 + std::round((grid.height_m[k] - lo) / out.scale_m);
-        return static_cast<std::uint16_t>(std::clamp(v, 1.0, 65535.0));
-      });
+  out.image = io_detail::northUpImage<std::uint16_t>(grid, 0, [&](int i, int j) -> std::optional<std::uint16_t> {
+    const std::size_t k = grid.index(i, j);
+    if (grid.state[k] == TerrainNodeState::Uncovered) return std::nullopt;
+    const double v = 1.0 + std::round((grid.height_m[k] - lo) / out.scale_m);
+    return static_cast<std::uint16_t>(std::clamp(v, 1.0, 65535.0));
+  });
   return out;
 }
 
-cv::Mat slopeImage(const SurfaceTerrainModel& model) {
-  return io_detail::northUpImage<cv::Vec3b>(
-      model.grid(), CV_8UC3, cv::Scalar(0, 0, 0), [&](int i, int j) -> std::optional<cv::Vec3b> {
+io_detail::Raster<io_detail::Rgb8> slopeImage(const SurfaceTerrainModel& model) {
+  return io_detail::northUpImage<io_detail::Rgb8>(
+      model.grid(), {0, 0, 0}, [&](int i, int j) -> std::optional<io_detail::Rgb8> {
         const double slope = model.nodeSlopeDeg(i, j);
         if (std::isnan(slope)) return std::nullopt;
-        // Green -> yellow -> red (BGR).
+        // Green -> yellow -> red.
         const double t = std::clamp(slope / kTerrainSlopeImageMaxDeg, 0.0, 1.0);
         const auto channel = [](double v) {
           return static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(v, 0.0, 1.0)));
         };
-        return cv::Vec3b(0, channel(2.0 * (1.0 - t)), channel(2.0 * t));
+        return io_detail::Rgb8{channel(2.0 * t), channel(2.0 * (1.0 - t)), 0};
       });
-}
-
-Result<std::string> encodePng(const cv::Mat& image, const std::filesystem::path& path) {
-  return io_detail::encodeImage(image, ".png", "PNG", path);
 }
 
 // ---------------------------------------------------------------------------------------------------------
@@ -466,9 +460,9 @@ Status writeTerrainModel(const std::filesystem::path& json_path, const SurfaceTe
   const SurfaceTerrainGrid& grid = model.grid();
   const TerrainImagePaths images = terrainImagePaths(json_path);
   const HeightImage height = heightImage(grid);
-  auto height_png = encodePng(height.image, images.height_png);
+  auto height_png = io_detail::encodePng(height.image, images.height_png);
   if (!height_png) return height_png.error();
-  auto slope_png = encodePng(slopeImage(model), images.slope_png);
+  auto slope_png = io_detail::encodePng(slopeImage(model), images.slope_png);
   if (!slope_png) return slope_png.error();
 
   ordered_json j = header("surface", model.robot());

@@ -4,7 +4,7 @@ tilam_add_test(app_tests
   LIBS tilam::io nlohmann_json::nlohmann_json
   LABELS app)
 target_compile_definitions(app_tests PRIVATE TILAM_CLI="$<TARGET_FILE:tilam>")
-add_dependencies(app_tests tilam)
+add_dependencies(app_tests tilam tilam-bench-peers)
 
 # tilam-inspector's screenshot mode, end to end: it renders, so it needs an X display (xvfb-run).
 tilam_add_test(inspector_cli_tests

@@ -283,7 +283,8 @@ TEST(CliGround, MissingOrWrongArgumentsExitTwo) {
 
 TEST(CliBench, GroundBenchWritesJsonWithTimingsAndScores) {
   const fs::path json = scratch("bench") / "ground.json";
-  CommandRun r = tilam("bench ground --repeats 1 --json '" + json.string() + "'");
+  CommandRun r =
+      tilam("bench ground --data " + tilam::test::quoted(kData) + " --repeats 1 --json '" + json.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const nlohmann::json doc = nlohmann::json::parse(slurp(json));
   EXPECT_EQ(doc.at("bench"), "ground");
@@ -604,6 +605,37 @@ TEST(CliExport, UsageErrorsExitTwoBeforeTheSessionIsRead) {
   EXPECT_EQ(help.exit_code, 0);
   for (const char* word : {"--map", "--trajectory", "--terrain", "--report", "--force", ".kitti", "NNN.tif"})
     EXPECT_NE(help.out.find(word), std::string::npos) << word << "\n" << help.out;
+}
+
+// `tilam bench startup` times whole processes: each must have produced a transform near the koide3
+// reference (both sides did the real work), and the JSON carries every series and the targets.
+TEST(CliBench, StartupBenchTimesTilamAndThePclProcessOnTheSameWork) {
+  const fs::path json = scratch("startup") / "startup.json";
+  CommandRun r = tilam("bench startup --data " + tilam::test::quoted(kData) + " --repeats 1 --pcl-repeats 1 --json " +
+                       tilam::test::quoted(json));
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const nlohmann::json doc = nlohmann::json::parse(slurp(json));
+  EXPECT_EQ(doc.at("bench"), "startup");
+  ASSERT_EQ(doc.at("series").size(), 3u);
+  for (const auto& s : doc.at("series")) {
+    EXPECT_EQ(s.at("runs").get<int>(), 1) << s.dump();
+    EXPECT_GT(s.at("median_s").get<double>(), 0.0) << s.dump();
+  }
+  EXPECT_EQ(doc.at("series").at(2).at("name"), "pcl-gicp process");
+  // Both within 5 cm of small_gicp's result (the two published references differ by 2 cm).
+  EXPECT_LT(doc.at("merge_error_vs_reference").at("translation_m").get<double>(), 0.05) << doc.dump();
+  EXPECT_LT(doc.at("pcl_error_vs_reference").at("translation_m").get<double>(), 0.05) << doc.dump();
+  const double speedup = doc.at("merge_speedup_vs_pcl_process").get<double>();
+  EXPECT_GT(speedup, 0.0);
+  EXPECT_EQ(doc.at("targets").at("merge_50x_faster_than_pcl_process").get<bool>(), speedup >= 50.0);
+}
+
+// `tilam bench registration --help` is the help of tilam-bench-peers registration, which carries the peers.
+TEST(CliBench, RegistrationHelpComesFromTheBenchPeers) {
+  CommandRun r = tilam("bench registration --help");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("--cases"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tilam-bench-peers"), std::string::npos) << r.out;
 }
 
 }  // namespace

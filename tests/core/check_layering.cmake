@@ -1,6 +1,7 @@
 # Fails when a layer includes headers it must not see (docs/architecture.md §Layers: app -> widgets -> drivers -> io -> core).
 #   core/                 : no Qt, VTK or PCL anywhere
-#   io/, drivers/ headers : no Qt Widgets, VTK or PCL in public headers (PCL stays inside io/*.cpp)
+#   io/                   : no Qt, VTK, PCL or OpenCV anywhere (its few libraries are liblzf, libpng, libtiff)
+#   drivers/ headers      : no Qt Widgets, VTK or PCL in public headers
 # Usage: cmake -DROOT=<source dir> -P check_layering.cmake
 if(NOT DEFINED ROOT)
   message(FATAL_ERROR "check_layering: pass -DROOT=<source dir>")
@@ -25,7 +26,8 @@ endfunction()
 set(qt_vtk_pcl "#[ \t]*include[ \t]*[<\"](Q[A-Za-z]|qt|vtk|pcl/)")
 set(widgets_vtk_pcl "#[ \t]*include[ \t]*[<\"](QtWidgets|QWidget|QMainWindow|QApplication|vtk|pcl/|QVTK)")
 check_files(core "${qt_vtk_pcl}" "core must not include Qt, VTK or PCL")
-check_files(io/include "${qt_vtk_pcl}" "io public headers must not include Qt, VTK or PCL")
+set(qt_vtk_pcl_cv "#[ \t]*include[ \t]*[<\"](Q[A-Za-z]|qt|vtk|pcl/|opencv)")
+check_files(io "${qt_vtk_pcl_cv}" "io must not include Qt, VTK, PCL or OpenCV")
 check_files(drivers/include "${widgets_vtk_pcl}" "drivers public headers must not include widgets, VTK or PCL")
 
 if(violations)

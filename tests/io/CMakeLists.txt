@@ -17,13 +17,10 @@ tilam_add_test(io_tests
 
 # pcd_pcl_test.cpp and cloud_readers_pcl_test.cpp use PCL as the oracle of our PCD and PLY codecs (PCL stays
 # out of io's public headers).
-find_package(PCL 1.13 REQUIRED COMPONENTS common io)
-target_include_directories(io_tests SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
-target_compile_definitions(io_tests PRIVATE ${PCL_DEFINITIONS})
-target_link_libraries(io_tests PRIVATE ${PCL_LIBRARIES})
+target_link_libraries(io_tests PRIVATE tilam::pcl)
 
-# terrain_store_test.cpp and terrain_export_test.cpp read the terrain images with OpenCV, the JSON with
-# nlohmann-json.
+# terrain_store_test.cpp and terrain_export_test.cpp read the terrain images with OpenCV (an independent
+# decoder of the PNGs and the TIFF that io writes with libpng and libtiff), the JSON with nlohmann-json.
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 target_include_directories(io_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(io_tests PRIVATE opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)

@@ -109,13 +109,9 @@ void printMethod(const char* method, const Timing& t, std::size_t points, const 
 
 int runBench(const Options& o) {
   std::vector<GroundCase> cases;
-  nlohmann::ordered_json skipped = nlohmann::json::array();
-  if (Result<GroundCase> k = kittiCase(o.data_dir); k) {
-    cases.push_back(std::move(*k));
-  } else {
-    std::cout << "skipping KITTI: " << k.message() << "\n";
-    skipped.push_back({{"name", "kitti_000000"}, {"error", k.message()}});
-  }
+  Result<GroundCase> k = kittiCase(o.data_dir);
+  if (!k) return fail(k.message() + " (--data names a TILAM checkout's tests/data)");
+  cases.push_back(std::move(*k));
   Result<GroundCase> s = simulatedCase();
   if (!s) return fail(s.message());
   cases.push_back(std::move(*s));
@@ -162,8 +158,7 @@ int runBench(const Options& o) {
                                  {"min_run_m", settings.min_run_m},
                                  {"gradient_run_m", settings.gradient_run_m},
                                  {"pseudo_line_bin_deg", settings.pseudo_line_bin_deg}}},
-                               {"cases", all},
-                               {"skipped", skipped}};
+                               {"cases", all}};
     if (Status st = writeFileAtomically(o.json_out, doc.dump(2) + "\n"); !st) return fail(st.message());
   }
   return kExitOk;

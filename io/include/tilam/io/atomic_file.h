@@ -20,7 +20,7 @@ namespace tilam {
 [[nodiscard]] Status writeFileAtomically(const std::filesystem::path& path, std::string_view bytes);
 
 /// Writes a file through `write_temp`, then installs it atomically at `path`. For writers that only take a
-/// file name (PCL, OpenCV): `write_temp` is given the path of an already created, empty temp file in the
+/// file name: `write_temp` is given the path of an already created, empty temp file in the
 /// target directory whose name ends with the target's extension (".map.tmp-1a2b3c.pcd" for "map.pcd"), and
 /// must write the whole file there. When it returns an Error, the temp file is removed, `path` is untouched
 /// and the Error is returned with `path` as context.

@@ -1,4 +1,4 @@
-#include "cli/bench/registration_cases.h"
+#include "bench_peers/registration_cases.h"
 
 #include <algorithm>
 #include <cmath>
@@ -206,15 +206,6 @@ Result<std::vector<RegistrationCase>> loadRegistrationCases(const fs::path& data
     for (RegistrationCase& c : *k) cases.push_back(std::move(c));
   }
   return cases;
-}
-
-PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b) {
-  const Eigen::Matrix4d delta = T_a.matrix().inverse() * T_b.matrix();
-  const Eigen::Matrix3d R = delta.topLeftCorner<3, 3>();
-  // atan2 of the sine (from the skew part) and cosine (from the trace): well conditioned near 0 and pi.
-  const Eigen::Vector3d axis(R(2, 1) - R(1, 2), R(0, 2) - R(2, 0), R(1, 0) - R(0, 1));
-  const double angle = std::atan2(0.5 * axis.norm(), 0.5 * (R.trace() - 1.0));
-  return {delta.topRightCorner<3, 1>().norm(), angle * 180.0 / M_PI};
 }
 
 }  // namespace tilam::cli::bench

@@ -6,6 +6,7 @@
 #include <Eigen/Geometry>
 
 #include "tilam/core/point_cloud.h"
+#include "tilam/core/result.h"
 
 namespace tilam::cli::bench {
 
@@ -32,6 +33,12 @@ struct PclRunResult {
 /// Runs PCL's IterativeClosestPoint or GeneralizedIterativeClosestPoint from `T_init`.
 PclRunResult runPcl(const PointCloud& target, const PointCloud& source, const Eigen::Isometry3d& T_init,
                     const PclRunSettings& settings);
+
+/// PCL's GICP as a whole tool, the peer of `tilam merge` in `tilam bench startup`: reads two PCD files with
+/// pcl::io::loadPCDFile, registers `source_pcd` to `target_pcd` at full resolution from the identity and
+/// writes T_target_source (4x4 text) to `out`. Returns an Error naming the file that could not be read.
+Status pclMergeFiles(const std::string& target_pcd, const std::string& source_pcd, const std::string& out,
+                     const PclRunSettings& settings);
 
 /// "pcl-icp" / "pcl-gicp".
 std::string toString(PclMethod method);

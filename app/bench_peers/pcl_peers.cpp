@@ -1,6 +1,7 @@
-#include "cli/bench/pcl_peers.h"
+#include "bench_peers/pcl_peers.h"
 
 #include <pcl/filters/voxel_grid.h>
+#include <pcl/io/pcd_io.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/registration/gicp.h>
@@ -9,6 +10,8 @@
 #include <chrono>
 
 #include <Eigen/SVD>
+
+#include "tilam/io/transform_file.h"
 
 namespace tilam::cli::bench {
 namespace {
@@ -75,6 +78,23 @@ PclRunResult runPcl(const PointCloud& target, const PointCloud& source, const Ei
   }
   pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
   return align(gicp, t, s, T_init, settings, start);
+}
+
+Status pclMergeFiles(const std::string& target_pcd, const std::string& source_pcd, const std::string& out,
+                     const PclRunSettings& settings) {
+  auto target = std::make_shared<Cloud>(), source = std::make_shared<Cloud>();
+  if (pcl::io::loadPCDFile(target_pcd, *target) != 0) return Error(target_pcd + ": PCL cannot read this PCD file");
+  if (pcl::io::loadPCDFile(source_pcd, *source) != 0) return Error(source_pcd + ": PCL cannot read this PCD file");
+  const auto start = std::chrono::steady_clock::now();
+  PclRunResult r;
+  if (settings.method == PclMethod::Icp) {
+    pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+    r = align(icp, target, source, Eigen::Isometry3d::Identity(), settings, start);
+  } else {
+    pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
+    r = align(gicp, target, source, Eigen::Isometry3d::Identity(), settings, start);
+  }
+  return writeTransformFile(out, r.T_target_source);
 }
 
 std::string toString(PclMethod method) { return method == PclMethod::Icp ? "pcl-icp" : "pcl-gicp"; }

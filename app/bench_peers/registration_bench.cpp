@@ -1,4 +1,4 @@
-#include "cli/bench/registration_bench.h"
+#include "bench_peers/registration_bench.h"
 
 #include <unistd.h>
 
@@ -19,8 +19,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "cli/bench/pcl_peers.h"
-#include "cli/bench/registration_cases.h"
+#include "bench_peers/pcl_peers.h"
+#include "bench_peers/registration_cases.h"
 #include "cli/console.h"
 #include "cli/registration_json.h"
 #include "tilam/core/registration/registration.h"
@@ -158,12 +158,14 @@ std::optional<std::string> open3dPython() {
   return std::nullopt;
 }
 
+// The Open3D script: beside this executable in the build tree, in <prefix>/share/tilam when installed (this
+// executable is <prefix>/libexec/tilam/tilam-bench-peers).
 fs::path open3dScript() {
   std::error_code ec;
-  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  const fs::path installed = exe.parent_path().parent_path() / "share" / "tilam" / "open3d_registration.py";
-  if (!ec && fs::exists(installed)) return installed;
-  return fs::path(TILAM_SOURCE_DIR) / "app" / "cli" / "bench" / "open3d_registration.py";
+  const fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+  const fs::path beside = dir / "open3d_registration.py";
+  if (fs::exists(beside)) return beside;
+  return dir.parent_path().parent_path() / "share" / "tilam" / "open3d_registration.py";
 }
 
 Run runOpen3d(const Options& o, const Method& m, const RegistrationCase& c, const std::string& python) {

@@ -9,6 +9,7 @@
 
 #include <Eigen/Geometry>
 
+#include "cli/registration_json.h"
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/result.h"
 
@@ -32,12 +33,5 @@ std::vector<std::string> registrationCaseNames();
 /// Loads the named cases; `data_dir` holds the data folders of tests/data. An Error names the missing or bad file.
 Result<std::vector<RegistrationCase>> loadRegistrationCases(const std::filesystem::path& data_dir,
                                                             const std::vector<std::string>& names);
-
-/// Translation (metres) and rotation (degrees) of T_a^-1 T_b.
-struct PoseError {
-  double translation_m = 0.0;
-  double rotation_deg = 0.0;
-};
-PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b);
 
 }  // namespace tilam::cli::bench
