@@ -2,6 +2,8 @@
 # (tests/core/layering checks this).
 tilam_library(core SOURCES
   src/ground/ground_filter.cpp
+  src/ground/ground_split.cpp
+  src/ground/map_ground.cpp
   src/localization/ekf.cpp
   src/pipeline/evaluation.cpp
   src/pipeline/map_builder.cpp

@@ -5,7 +5,7 @@ tilam_add_test(core_tests
   LABELS core)
 
 tilam_add_test(ground_tests
-  SOURCES ground_filter_test.cpp
+  SOURCES ground_filter_test.cpp ground_map_test.cpp
   LIBS tilam::core
   LABELS core)
 

@@ -9,7 +9,7 @@ tilam_add_test(drivers_tests
 
 # Ground separation (core) on simulated scans with the ray caster's true labels.
 tilam_add_test(ground_sim_tests
-  SOURCES ground_filter_sim_test.cpp
+  SOURCES ground_filter_sim_test.cpp ground_map_sim_test.cpp
   LIBS tilam::drivers
   LABELS drivers)
 

@@ -10,27 +10,17 @@
 #include <stdexcept>
 #include <string>
 
+#include "fast_angle.h"
+
 namespace tilam {
 namespace {
+
+using core_detail::azimuthRad;
 
 std::string fieldError(const char* field, double value, const char* expected) {
   std::ostringstream s;
   s << "ground filter settings: " << field << " = " << value << ", expected " << expected;
   return s.str();
-}
-
-/// atan2(y, x) + pi in [0, 2 pi], to 2e-4 rad (0.01 deg; a polynomial for atan on [0, 1]): the azimuth bins
-/// only need a monotonic, accurate-enough angle, and libm's atan2 took a sixth of the filter's time.
-double azimuthRad(double y, double x) {
-  const double ax = std::abs(x), ay = std::abs(y);
-  const double hi = std::max(ax, ay);
-  if (hi == 0.0) return M_PI;
-  const double a = std::min(ax, ay) / hi, s = a * a;
-  double r = ((-0.0464964749 * s + 0.15931422) * s - 0.327622764) * s * a + a;
-  if (ay > ax) r = M_PI_2 - r;
-  if (x < 0.0) r = M_PI - r;
-  if (y < 0.0) r = -r;
-  return r + M_PI;
 }
 
 /// A point of a line, relative to the sensor (floats: 20 bytes, so that a line is one compact array; relative to
@@ -40,6 +30,11 @@ struct Entry {
   std::uint32_t index;
   float x, y, z;
 };
+
+/// Points farther than this from the sensor along any axis are NonGround and are not put on a line: no range
+/// sensor reaches 100 km, and within it the floats of Entry keep 8 mm.
+constexpr double kFarthest_m = 1e5;
+constexpr std::int32_t kFar = -2;  // bucket of such a point
 
 struct Vec3 {
   double x, y, z;
@@ -192,9 +187,13 @@ Result<std::vector<PointLabel>> classifyGround(const PointCloud& cloud, const Ei
   const std::size_t num_buckets = num_lines + static_cast<std::size_t>(num_bins);
   std::vector<std::uint32_t> offset(num_buckets + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d d = cloud.points[i] - sensor_W;
+    if (!(d.cwiseAbs().maxCoeff() <= kFarthest_m)) {  // NaN-safe: an overflowed difference is far too
+      bucket[i] = kFar;
+      continue;
+    }
     if (bucket[i] < 0) {
-      const double dx = cloud.points[i].x() - sensor_W.x(), dy = cloud.points[i].y() - sensor_W.y();
-      const auto bin = std::min(static_cast<std::int64_t>(azimuthRad(dy, dx) / bin_rad), num_bins - 1);
+      const auto bin = std::min(static_cast<std::int64_t>(azimuthRad(d.y(), d.x()) / bin_rad), num_bins - 1);
       bucket[i] = static_cast<std::int32_t>(num_lines + static_cast<std::size_t>(bin));
     }
     ++offset[static_cast<std::size_t>(bucket[i]) + 1];
@@ -202,10 +201,11 @@ Result<std::vector<PointLabel>> classifyGround(const PointCloud& cloud, const Ei
   for (std::size_t b = 0; b < num_buckets; ++b) offset[b + 1] += offset[b];
 
   // One sequential pass scatters the points into their buckets (a counting sort), then each bucket is sorted
-  // by range (ties by index: deterministic) and walked.
-  std::vector<Entry> entries(n);
+  // by range (ties by index: deterministic) and walked. Far points stay NonGround.
+  std::vector<Entry> entries(offset.back());
   std::vector<std::uint32_t> fill(offset.begin(), offset.end() - 1);
   for (std::size_t i = 0; i < n; ++i) {
+    if (bucket[i] == kFar) continue;
     const Eigen::Vector3d d = cloud.points[i] - sensor_W;
     entries[fill[static_cast<std::size_t>(bucket[i])]++] = {
         static_cast<float>(std::sqrt(d.x() * d.x() + d.y() * d.y())), static_cast<std::uint32_t>(i),
@@ -243,17 +243,22 @@ Result<double> estimateSensorHeight(const PointCloud& cloud_S) {
   const auto num_layers = static_cast<std::size_t>(kDeepest_m / kLayer_m);
   std::vector<std::size_t> count(num_layers, 0);
   for (const Eigen::Vector3d& p : cloud_S.points) {
-    if (!inAnnulus(p) || p.z() >= 0.0) continue;
+    // Only depths in (0, kDeepest_m) become a layer index: -8e32 m (a corrupt record) converted to size_t
+    // would be undefined, and in practice wrapped to layer 0.
+    if (!inAnnulus(p) || !(p.z() < 0.0 && p.z() > -kDeepest_m)) continue;
     const auto layer = static_cast<std::size_t>(-p.z() / kLayer_m);
     if (layer < num_layers) ++count[layer];
   }
   const auto best = std::max_element(count.begin(), count.end());
   if (*best == 0)
-    return Error("sensor height: no point lies below the sensor within 3-25 m horizontally; give the height");
+    return Error(
+        "sensor height: no point lies below the sensor within 3-25 m horizontally and 25 m vertically; "
+        "give the height");
   const double centre = -(static_cast<double>(best - count.begin()) + 0.5) * kLayer_m;
   std::vector<double> z;
   for (const Eigen::Vector3d& p : cloud_S.points)
     if (inAnnulus(p) && std::abs(p.z() - centre) <= 1.5 * kLayer_m) z.push_back(p.z());
+  // Not empty: the *best points of the best layer lie within half a layer of its centre.
   std::nth_element(z.begin(), z.begin() + static_cast<std::ptrdiff_t>(z.size() / 2), z.end());
   return -z[z.size() / 2];
 }

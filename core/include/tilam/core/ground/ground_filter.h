@@ -71,7 +71,9 @@ struct GroundFilterSettings {
 /// known to lie on the ground under the sensor (a robot: the base origin; a car LiDAR: the sensor origin minus
 /// its mounting height), the first "last accepted ground point" of every line.
 /// Errors: invalid settings, a cloud that fails PointCloud::validate() (e.g. a non-finite point, named by
-/// index), a non-finite sensor or seed. An empty cloud gives an empty vector. Thread-safe.
+/// index), a non-finite sensor or seed. An empty cloud gives an empty vector. Points more than 100 km from the
+/// sensor along an axis (finite but absurd, e.g. a corrupt record) are NonGround and do not enter a line.
+/// Thread-safe.
 Result<std::vector<PointLabel>> classifyGround(const PointCloud& cloud, const Eigen::Vector3d& sensor_W,
                                                const Eigen::Vector3d& ground_seed_W,
                                                const GroundFilterSettings& settings = {});
@@ -85,7 +87,8 @@ Result<std::vector<PointLabel>> classifyGroundInSensorFrame(const PointCloud& cl
 /// The height of the sensor above the ground, estimated from a cloud in the sensor frame S with z up: the
 /// densest 0.1 m layer of z among the points below the sensor within 3-25 m horizontally (on roads and open
 /// terrain the ground is by far the most populated layer there), refined to the median z of that layer's
-/// points. Returns minus that z, metres. An Error when no point lies in that annulus below the sensor.
+/// points. Returns minus that z, metres. An Error when no point lies in that annulus and 0-25 m below the
+/// sensor (points outside it, however absurd, are ignored).
 /// Fails (returns a wrong height) where the ground is not the most populated layer, e.g. under dense canopy.
 Result<double> estimateSensorHeight(const PointCloud& cloud_S);
 
