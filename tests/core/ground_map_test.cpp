@@ -222,6 +222,9 @@ TEST(GroundMap, BadSettingsAreRejectedByName) {
   k.max_behind_fraction = 1.0;
   EXPECT_NE(k.validate().message().find("max_behind_fraction"), std::string::npos);
   k = {};
+  k.max_points = 10;
+  EXPECT_NE(k.validate().message().find("max_points"), std::string::npos);
+  k = {};
   k.behind_ratio = 0.5;
   EXPECT_NE(k.validate().message().find("behind_ratio"), std::string::npos);
 }

@@ -3,9 +3,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "../settings_check.h"
 #include "fast_angle.h"
@@ -47,6 +49,7 @@ Status CloudKindSettings::validate() const {
   if (!isPositive(min_range_m)) return Error(fieldError(kName, "min_range_m", min_range_m, "> 0"));
   if (!(isPositive(max_range_m) && max_range_m > min_range_m && max_range_m <= 1e7))
     return Error(fieldError(kName, "max_range_m", max_range_m, "in (min_range_m, 1e7]"));
+  if (max_points < 1000) return Error(fieldError(kName, "max_points", static_cast<double>(max_points), ">= 1000"));
   return Status::ok();
 }
 
@@ -72,21 +75,28 @@ Result<CloudKindEvidence> detectCloudKind(const PointCloud& cloud, const CloudKi
     const auto e = std::min(num_elevation - 1, static_cast<std::size_t>(std::max(0.0, elevation) / cell_rad));
     return e * num_azimuth + a;
   };
-  std::vector<double> nearest(num_azimuth * num_elevation, std::numeric_limits<double>::infinity());
+  // Ranges as floats (1e-7 relative), the same value in both passes: a point is never behind itself.
+  std::vector<float> nearest(num_azimuth * num_elevation, std::numeric_limits<float>::infinity());
   CloudKindEvidence evidence;
-  for (const Eigen::Vector3d& p : cloud.points) {
+  // Each considered point's cell and range, for the second pass.
+  std::vector<std::pair<std::uint32_t, float>> seen;
+  const std::size_t stride = std::max<std::size_t>(1, (cloud.size() + settings.max_points - 1) / settings.max_points);
+  seen.reserve(cloud.size() / stride + 1);
+  for (std::size_t i = 0; i < cloud.size(); i += stride) {
     double range = 0.0;
-    const std::size_t cell = cellOf(p, range);
+    const std::size_t cell = cellOf(cloud.points[i], range);
     if (cell == kNone) continue;
-    nearest[cell] = std::min(nearest[cell], range);
-    ++evidence.considered;
+    const auto r = static_cast<float>(range);  // <= 1e7 m
+    nearest[cell] = std::min(nearest[cell], r);
+    seen.emplace_back(static_cast<std::uint32_t>(cell), r);
   }
+  evidence.considered = seen.size();
   // The nearer surface must cover the point's cell and its eight neighbours (azimuth wraps around): a point
   // beside a trunk's edge, with the trunk in its own cell but open background in the next, is not behind.
-  std::vector<double> covering(nearest.size(), 0.0);
+  std::vector<float> covering(nearest.size(), 0.0f);
   for (std::size_t e = 0; e < num_elevation; ++e) {
     for (std::size_t a = 0; a < num_azimuth; ++a) {
-      double farthest = 0.0;
+      float farthest = 0.0f;
       for (std::size_t de = (e == 0 ? 0 : e - 1); de <= std::min(num_elevation - 1, e + 1); ++de)
         for (std::size_t k = 0; k < 3; ++k)
           farthest = std::max(farthest, nearest[de * num_azimuth + (a + num_azimuth - 1 + k) % num_azimuth]);
@@ -94,11 +104,9 @@ Result<CloudKindEvidence> detectCloudKind(const PointCloud& cloud, const CloudKi
     }
   }
   std::size_t behind = 0;
-  for (const Eigen::Vector3d& p : cloud.points) {
-    double range = 0.0;
-    const std::size_t cell = cellOf(p, range);
-    if (cell != kNone && range > settings.behind_ratio * covering[cell] + settings.behind_margin_m) ++behind;
-  }
+  for (const auto& [cell, range] : seen)
+    behind += static_cast<double>(range) >
+              settings.behind_ratio * static_cast<double>(covering[cell]) + settings.behind_margin_m;
   evidence.behind_fraction =
       evidence.considered == 0 ? 1.0 : static_cast<double>(behind) / static_cast<double>(evidence.considered);
   evidence.kind = evidence.behind_fraction > settings.max_behind_fraction ? CloudKind::Map : CloudKind::Scan;

@@ -13,7 +13,8 @@
 // few at the corners of edges, thin objects in front of far ones); a cloud with more than
 // max_behind_fraction of its points behind is a map. Points within min_range_m of the origin (no direction)
 // or farther than max_range_m (no sensor sees them) are not considered; a cloud with none considered (e.g. a
-// georeferenced map, far from its origin) is a map. Linear: two passes over the points, a dense cell array.
+// georeferenced map, far from its origin) is a map. Linear: two passes over (at most max_points of) the points
+// and a dense cell array.
 
 #include <cstddef>
 #include <optional>
@@ -50,6 +51,9 @@ struct CloudKindSettings {
   double max_behind_fraction = 0.005;
   double min_range_m = 0.01;  ///< points nearer to the origin have no direction
   double max_range_m = 1e5;   ///< points farther away are no scan's
+  /// Larger clouds are looked at every k-th point (in input order), k the smallest that leaves at most this
+  /// many: a subset of a scan is still a scan, and a map's 2 M points show what its 10 M show.
+  std::size_t max_points = 2'000'000;
 
   /// Ok, or an Error naming the first bad field.
   [[nodiscard]] Status validate() const;
@@ -59,7 +63,7 @@ struct CloudKindSettings {
 struct CloudKindEvidence {
   CloudKind kind = CloudKind::Scan;
   double behind_fraction = 0.0;  ///< of the considered points
-  std::size_t considered = 0;    ///< points between min_range_m and max_range_m of the origin
+  std::size_t considered = 0;    ///< points looked at between min_range_m and max_range_m of the origin
 };
 
 /// Whether `cloud` (any frame; the question is about its origin) is one scan around a sensor at the origin
