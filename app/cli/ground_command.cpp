@@ -7,13 +7,14 @@
 #include <iomanip>
 #include <iostream>
 #include <optional>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli/commands.h"
 #include "cli/console.h"
 #include "tilam/core/ground/ground_filter.h"
+#include "tilam/core/ground/ground_split.h"
+#include "tilam/core/ground/map_ground.h"
 #include "tilam/core/trajectory.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/csv_logs.h"
@@ -31,19 +32,18 @@ struct GroundOptions {
   std::string out;
   std::string format;
   std::optional<double> sensor_height_m, limit_dz_m, limit_slope;
+  std::string method = "auto";
   bool force = false;
 };
 
-// What the filter runs on: the cloud as read (written back in input order), the same points in a z-up frame
-// when the cloud's own frame is not (empty: it is), the sensor and the ground seed in that frame, and how the
-// frame was found.
+// What the filter runs on: the cloud as read (written back in input order); for a session scan the same points
+// in the world frame at the scan's true pose, with the sensor and the ground seed there.
 struct Input {
   std::string name;
   PointCloud cloud;
-  PointCloud cloud_up;
-  Eigen::Vector3d sensor = Eigen::Vector3d::Zero();
-  Eigen::Vector3d seed = Eigen::Vector3d::Zero();
-  std::string frame;
+  PointCloud cloud_W;
+  Eigen::Vector3d sensor_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d seed_W = Eigen::Vector3d::Zero();
 };
 
 Result<Input> readCloudInput(const GroundOptions& o) {
@@ -58,19 +58,6 @@ Result<Input> readCloudInput(const GroundOptions& o) {
   Input in;
   in.name = o.input;
   in.cloud = std::move(loaded->cloud);
-  double height = 0.0;
-  if (o.sensor_height_m) {
-    height = *o.sensor_height_m;
-  } else {
-    Result<double> estimated = estimateSensorHeight(in.cloud);
-    if (!estimated) return estimated.error().withContext(o.input);
-    height = *estimated;
-  }
-  std::ostringstream frame;
-  frame << "sensor height " << std::fixed << std::setprecision(3) << height << " m"
-        << (o.sensor_height_m ? " (given)" : " (estimated; --sensor-height to set)");
-  in.frame = frame.str();
-  in.seed = Eigen::Vector3d(0.0, 0.0, -height);
   return in;
 }
 
@@ -95,18 +82,42 @@ Result<Input> readSessionInput(const GroundOptions& o) {
   Input in;
   in.name = (dir / sessionScanFileName(o.scan)).string();
   in.cloud = std::move(scan->cloud_L);
-  in.cloud_up = transformed(in.cloud, T_W_L);
-  in.sensor = T_W_L.translation();
-  in.seed = T_W_B->translation();
-  in.frame = "at its ground-truth pose";
+  in.cloud_W = transformed(in.cloud, T_W_L);
+  in.sensor_W = T_W_L.translation();
+  in.seed_W = T_W_B->translation();
   return in;
 }
 
+// The labels and one line on how they were made. A cloud file: splitGround (the method given or detected). A
+// session scan is one scan at a known pose: the scan method around its sensor unless --method map.
+Result<std::vector<PointLabel>> split(const GroundOptions& o, const GroundSplitSettings& settings, const Input& in,
+                                      std::string& how) {
+  if (in.cloud_W.empty()) {
+    Result<GroundSplit> s = splitGround(in.cloud, settings);
+    if (!s) return s.error();
+    how = describe(*s);
+    if (s->method == CloudKind::Scan && s->sensor_height_estimated) how += "; --sensor-height to set";
+    if (o.method == "auto") how += "; --method to choose";
+    return std::move(s->labels);
+  }
+  if (settings.method == GroundMethod::Map) {
+    how = "map method (no sensor origin), at its ground-truth pose; chosen";
+    return classifyGroundInMap(in.cloud_W, settings.map);
+  }
+  how = "scan method, at its ground-truth pose";
+  return classifyGround(in.cloud_W, in.sensor_W, in.seed_W, settings.scan);
+}
+
 int runGround(const GroundOptions& o) {
-  GroundFilterSettings settings;
-  if (o.limit_dz_m) settings.limit_dz_m = *o.limit_dz_m;
-  if (o.limit_slope) settings.limit_slope = *o.limit_slope;
-  if (Status s = settings.validate(); !s) return fail(s.message());
+  GroundSplitSettings settings;
+  const std::optional<GroundMethod> method = groundMethodFromString(o.method);
+  if (!method) return fail("--method: unknown method '" + o.method + "' (expected auto, scan or map)");
+  settings.method = *method;
+  settings.sensor_height_m = o.sensor_height_m;
+  if (o.limit_dz_m) settings.scan.limit_dz_m = settings.map.limit_dz_m = *o.limit_dz_m;
+  if (o.limit_slope) settings.scan.limit_slope = settings.map.limit_slope = *o.limit_slope;
+  if (Status s = settings.scan.validate(); !s) return fail(s.message());
+  if (Status s = settings.map.validate(); !s) return fail(s.message());
   if (!o.force && fs::exists(o.out)) return fail(o.out + ": exists (use --force to replace it)");
 
   Result<Input> input = o.session.empty() ? readCloudInput(o) : readSessionInput(o);
@@ -114,8 +125,8 @@ int runGround(const GroundOptions& o) {
   Input& in = *input;
 
   const auto start = std::chrono::steady_clock::now();
-  const PointCloud& cloud_up = in.cloud_up.empty() ? in.cloud : in.cloud_up;
-  Result<std::vector<PointLabel>> labels = classifyGround(cloud_up, in.sensor, in.seed, settings);
+  std::string how;
+  Result<std::vector<PointLabel>> labels = split(o, settings, in, how);
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   if (!labels) return fail(in.name + ": " + labels.message());
 
@@ -133,8 +144,8 @@ int runGround(const GroundOptions& o) {
   std::size_t ground = 0;
   for (const PointLabel l : out.label) ground += l == PointLabel::Ground;
   std::cout << in.name << ": " << out.size() << " points, " << ground << " ground, " << out.size() - ground
-            << " non-ground, " << in.frame << ", " << std::fixed << std::setprecision(1) << seconds * 1e3
-            << " ms; wrote " << o.out << "\n";
+            << " non-ground, " << how << ", " << std::fixed << std::setprecision(1) << seconds * 1e3 << " ms; wrote "
+            << o.out << "\n";
   if (score) {
     std::cout << "against the labels in the input: precision " << std::setprecision(4) << score->precision
               << ", recall " << score->recall << ", F1 " << score->f1 << " (" << score->scored << " points scored)\n";
@@ -148,12 +159,14 @@ void addGroundCommand(CLI::App& app, int& exit_code) {
   auto o = std::make_shared<GroundOptions>();
   CLI::App* cmd = app.add_subcommand(
       "ground",
-      "Separate ground from non-ground points along scan lines (the paper's eq. 4-5; pseudo scan lines around\n"
-      "the sensor for clouds without lines) and write INPUT's points, in input order, to OUT.pcd with an integer\n"
-      "field `ground` (1 ground, 0 non-ground). INPUT: PCD, PLY, KITTI .bin, 3DTK .3d, CSV/XYZ, in a z-up frame\n"
-      "with the sensor at the origin (a KITTI scan). A session scan's points are in the laser frame, tilted with\n"
-      "the robot: give --session DIR --scan N instead to classify it at its ground-truth pose.\n"
-      "When the input has labels (a session scan's true_ground), precision and recall are printed too.");
+      "Separate ground from non-ground points and write INPUT's points, in input order, to OUT.pcd with an\n"
+      "integer field `ground` (1 ground, 0 non-ground). INPUT: PCD, PLY, KITTI .bin, 3DTK .3d, CSV/XYZ, z up.\n"
+      "Two methods: `scan` walks scan lines outward from a sensor at the origin (the paper's eq. 4-5; pseudo\n"
+      "scan lines for clouds without lines; a KITTI scan); `map` needs no sensor (progressive openings of a grid\n"
+      "of lowest points; merged scans, surveys). `auto` picks `map` when, seen from the origin, more than 0.5 %\n"
+      "of the points lie behind nearer ones (impossible in one scan). A session scan's points are in the laser\n"
+      "frame, tilted with the robot: give --session DIR --scan N instead to classify it at its ground-truth\n"
+      "pose. When the input has labels (a session scan's true_ground), precision and recall are printed too.");
   auto* input = cmd->add_option("INPUT", o->input, "Point cloud file");
   auto* session = cmd->add_option("--session", o->session, "Session directory (instead of INPUT)")->excludes(input);
   cmd->add_option("--scan", o->scan, "Scan index in --session")->needs(session)->capture_default_str();
@@ -165,8 +178,13 @@ void addGroundCommand(CLI::App& app, int& exit_code) {
   cmd->add_option("--sensor-height", o->sensor_height_m,
                   "Height of the sensor above the ground under it, metres (KITTI: 1.73; default: estimated)")
       ->check(CLI::Range(0.0, 1000.0));
-  cmd->add_option("--limit-dz", o->limit_dz_m, "Eq. 4 height step limit, metres (default: the filter's)");
-  cmd->add_option("--limit-slope", o->limit_slope, "Eq. 5 rise-over-run limit (default: the filter's)");
+  cmd->add_option("--method", o->method, "auto, scan or map (see above)")
+      ->check(CLI::IsMember({"auto", "scan", "map"}))
+      ->capture_default_str();
+  cmd->add_option("--limit-dz", o->limit_dz_m,
+                  "Eq. 4 height step limit / the map method's height band, metres (default: the filter's)");
+  cmd->add_option("--limit-slope", o->limit_slope,
+                  "Eq. 5 / the map method's rise-over-run limit (default: the filter's)");
   cmd->add_option("--format", o->format, "Read INPUT as this format: pcd, ply, kitti_bin, uos_3d, csv")->needs(input);
   cmd->add_flag("--force", o->force, "Replace OUT if it exists");
   cmd->callback([o, input, session, &exit_code] {

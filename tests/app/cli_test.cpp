@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <utility>
@@ -281,23 +283,94 @@ TEST(CliGround, MissingOrWrongArgumentsExitTwo) {
   EXPECT_EQ(tilam("ground " + frame + " --out x.pcd --sensor-height -1").exit_code, 2);
 }
 
+// The first 500 points of KITTI frame 000000 with point 105's z set to -8.3e32 (found by mutating real files):
+// `tilam ground` died of a segmentation fault in estimateSensorHeight. Now every method takes it, and the
+// absurd point is non-ground.
+TEST(CliGround, RegressionAbsurdDepthInAKittiPrefixIsNonGroundNotACrash) {
+  const fs::path dir = scratch("ground-absurd");
+  std::string bytes = slurp(kKittiFrame).substr(0, 500 * 16);
+  ASSERT_EQ(bytes.size(), 500u * 16u);
+  const float z = -8.3e32f;
+  std::memcpy(&bytes[105 * 16 + 8], &z, sizeof z);
+  const fs::path mutated = dir / "000000-first500-z105.bin";
+  std::ofstream(mutated, std::ios::binary) << bytes;
+  // The prefix is KITTI's top ring, all above the sensor: the absurd depth was the only point below it. Without
+  // a height: a clear error naming the file.
+  CommandRun estimate = tilam("ground '" + mutated.string() + "' --out '" + (dir / "o.pcd").string() + "'");
+  EXPECT_EQ(estimate.exit_code, 1) << estimate.err;
+  EXPECT_NE(estimate.err.find(mutated.string()), std::string::npos) << estimate.err;
+  EXPECT_NE(estimate.err.find("give the height"), std::string::npos) << estimate.err;
+  for (const char* method : {"auto", "scan", "map"}) {
+    const fs::path out = dir / (std::string(method) + ".pcd");
+    CommandRun r = tilam("ground '" + mutated.string() + "' --sensor-height 1.73 --method " + method + " --out '" +
+                         out.string() + "'");
+    ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
+    const tilam::PointCloud written = readCloud(out);
+    ASSERT_EQ(written.size(), 500u) << method;
+    EXPECT_EQ(written.label[105], tilam::PointLabel::NonGround) << method;
+    const std::string says = method == std::string("auto") ? "detected" : std::string(method) + " method";
+    EXPECT_NE(r.out.find(says), std::string::npos) << r.out;
+  }
+}
+
+// The synthetic map of issue 10 at 200,000 points (same extent, a fiftieth of the density): `auto` detects a
+// map and the map method keeps it all ground; `--method scan` says so and does not.
+TEST(CliGround, MethodAutoSplitsASyntheticMapWithTheMapMethod) {
+  const fs::path dir = scratch("ground-map");
+  std::ofstream xyz(dir / "map.xyz");
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-100.0, 100.0);
+  for (int i = 0; i < 200000; ++i) {
+    const double x = u(rng), y = u(rng);
+    xyz << x << " " << y << " " << 0.05 * x + 0.3 * std::sin(y / 7.0) << "\n";
+  }
+  xyz.close();
+  CommandRun r = tilam("ground '" + (dir / "map.xyz").string() + "' --out '" + (dir / "auto.pcd").string() + "'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("map method"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("detected"), std::string::npos) << r.out;
+  const tilam::PointCloud written = readCloud(dir / "auto.pcd");
+  ASSERT_EQ(written.size(), 200000u);
+  EXPECT_EQ(std::count(written.label.begin(), written.label.end(), tilam::PointLabel::Ground), 200000);
+  CommandRun scan =
+      tilam("ground '" + (dir / "map.xyz").string() + "' --method scan --out '" + (dir / "scan.pcd").string() + "'");
+  ASSERT_EQ(scan.exit_code, 0) << scan.err;
+  EXPECT_NE(scan.out.find("scan method"), std::string::npos) << scan.out;
+  EXPECT_NE(scan.out.find("chosen"), std::string::npos) << scan.out;
+  // A KITTI scan stays a scan under auto.
+  CommandRun kitti = tilam("ground '" + kKittiFrame.string() + "' --out '" + (dir / "kitti.pcd").string() + "'");
+  ASSERT_EQ(kitti.exit_code, 0) << kitti.err;
+  EXPECT_NE(kitti.out.find("scan method"), std::string::npos) << kitti.out;
+  EXPECT_NE(kitti.out.find("detected"), std::string::npos) << kitti.out;
+  EXPECT_EQ(tilam("ground '" + kKittiFrame.string() + "' --method csf --out x.pcd").exit_code, 2);
+}
+
 TEST(CliBench, GroundBenchWritesJsonWithTimingsAndScores) {
   const fs::path json = scratch("bench") / "ground.json";
-  CommandRun r = tilam("bench ground --repeats 1 --json '" + json.string() + "'");
+  CommandRun r = tilam("bench ground --repeats 1 --map-repeats 1 --map-points 100000 --json '" + json.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
   const nlohmann::json doc = nlohmann::json::parse(slurp(json));
   EXPECT_EQ(doc.at("bench"), "ground");
   EXPECT_EQ(doc.at("threads"), 1);
-  ASSERT_EQ(doc.at("cases").size(), 2u);  // KITTI 000000 and a simulated scan
+  // KITTI 000000, a simulated scan, the merged map of its session, the synthetic map.
+  ASSERT_EQ(doc.at("cases").size(), 4u);
   EXPECT_EQ(doc.at("cases").at(0).at("points"), 124668);
+  EXPECT_EQ(doc.at("cases").at(3).at("name"), "synthetic_map_100000");
   for (const auto& c : doc.at("cases")) {
-    const auto& ours = c.at("methods").at(0);
-    EXPECT_EQ(ours.at("method"), "tilam-ground");
+    const bool map = c.at("kind") == "map";
+    EXPECT_EQ(c.at("detected").at("kind"), c.at("kind")) << c.dump();
+    EXPECT_GT(c.at("detected").at("median_s").get<double>(), 0.0) << c.dump();
+    const auto& scan = c.at("methods").at(0);
+    const auto& ours = c.at("methods").at(map ? 1 : 0);  // the method the detector picks
+    EXPECT_EQ(scan.at("method"), "tilam-ground");
+    EXPECT_EQ(c.at("methods").at(1).at("method"), "tilam-ground-map");
     EXPECT_GT(ours.at("median_s").get<double>(), 0.0) << ours.dump();
     EXPECT_GT(ours.at("points_per_s").get<double>(), 0.0) << ours.dump();
     EXPECT_GE(ours.at("precision").get<double>(), 0.95) << ours.dump();
     EXPECT_GE(ours.at("recall").get<double>(), 0.95) << ours.dump();
-    EXPECT_EQ(c.at("methods").at(1).at("method"), "height-threshold");
+    if (!map) {
+      EXPECT_EQ(c.at("methods").at(2).at("method"), "height-threshold");
+    }
   }
 }
 
