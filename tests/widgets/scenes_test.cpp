@@ -4,7 +4,13 @@
 #include "tilam/widgets/cloud_colors.h"
 
 #include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <random>
 #include <set>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -128,6 +134,39 @@ TEST(ColorCloud, FallsBackToHeightWithoutTheAttributeAndRampsOverTheRange) {
   const CloudColors byScan = colorCloud(cloud, ColorMode::ScanIndex, {});
   EXPECT_EQ(byScan.rgb[2], palette::category(1));
   EXPECT_EQ(byScan.rgb[10], palette::category(1)) << "the palette cycles after 10";
+}
+
+// A cloud file without classes is split on opening with the method `tilam ground --method auto` picks, and the
+// ground view's caption says which: the synthetic map (here 100,000 points over the same 200 m x 200 m,
+// all ground) is a map, a KITTI scan is a scan.
+TEST(ScenesTest, CloudFileCaptionSaysWhichGroundMethodSplitIt) {
+  const std::filesystem::path dir = std::filesystem::path(TILAM_TEST_OUTPUT_DIR) / "ground-method";
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path map_file = dir / "synthetic-map.xyz";
+  {
+    std::ofstream xyz(map_file);
+    std::mt19937_64 rng(1);
+    std::uniform_real_distribution<double> u(-100.0, 100.0);
+    for (int i = 0; i < 100000; ++i) {
+      const double x = u(rng), y = u(rng);
+      xyz << x << " " << y << " " << 0.05 * x + 0.3 * std::sin(y / 7.0) << "\n";
+    }
+  }
+  const std::filesystem::path kitti =
+      std::filesystem::path(TILAM_TEST_DATA_DIR) / "kitti00-semantickitti-6frames" / "000000.bin";
+  for (const auto& [file, method] : {std::pair{map_file, "map method"}, std::pair{kitti, "scan method"}}) {
+    Result<InspectorDocument> doc = openDocument(file);
+    ASSERT_TRUE(doc) << doc.message();
+    Result<std::vector<Scene>> scenes = buildView(*doc, {}, {ViewKind::Ground, 0, LocalizationMethod::Tilam, {}});
+    ASSERT_TRUE(scenes) << scenes.message();
+    const std::string& title = scenes->front().title;
+    EXPECT_NE(title.find(method), std::string::npos) << title;
+    EXPECT_NE(title.find("detected"), std::string::npos) << title;
+    if (file == map_file) {
+      const std::vector<PointLabel>& labels = scenes->front().clouds.at(0).cloud.label;
+      EXPECT_EQ(std::count(labels.begin(), labels.end(), PointLabel::Ground), 100000) << title;
+    }
+  }
 }
 
 }  // namespace

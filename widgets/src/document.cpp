@@ -10,7 +10,7 @@ namespace tilam::widgets {
 namespace fs = std::filesystem;
 
 Result<InspectorDocument> openDocument(const fs::path& path, const GroundFilterSettings& ground,
-                                       const ProgressCallback& progress) {
+                                       const ProgressCallback& progress, GroundMethod method) {
   std::error_code ec;
   InspectorDocument doc;
   doc.path = path;
@@ -37,18 +37,20 @@ Result<InspectorDocument> openDocument(const fs::path& path, const GroundFilterS
   doc.cloud = std::move(loaded->cloud);
   if (doc.cloud.empty()) return Error(path.string() + ": the file holds no points");
   const bool labelled = doc.cloud.hasLabel();  // a map exported with its `ground` field keeps its classes
+  std::string classes = ", classes from the file";
   if (!labelled) {
     if (!reportProgress(progress, 0.6, "separating the ground")) return Error("cancelled");
-    Result<double> height = estimateSensorHeight(doc.cloud);
-    if (!height) return height.error().withContext(path.string());
-    doc.sensor_height_m = *height;
-    Result<std::vector<PointLabel>> labels = classifyGroundInSensorFrame(doc.cloud, *height, ground);
-    if (!labels) return labels.error().withContext(path.string());
-    doc.cloud.label = std::move(*labels);
+    GroundSplitSettings split_settings;
+    split_settings.method = method;
+    split_settings.scan = ground;
+    Result<GroundSplit> split = splitGround(doc.cloud, split_settings);
+    if (!split) return split.error().withContext(path.string());
+    doc.sensor_height_m = split->method == CloudKind::Scan ? split->sensor_height_m : 0.0;
+    doc.cloud.label = std::move(split->labels);
+    classes = ", ground split on open: " + describe(*split);
   }
   doc.description = path.filename().string() + ": " + std::string(toString(loaded->format)) + ", " +
-                    std::to_string(doc.cloud.size()) + " points" +
-                    (labelled ? ", classes from the file" : ", ground split computed on open");
+                    std::to_string(doc.cloud.size()) + " points" + classes;
   return doc;
 }
 

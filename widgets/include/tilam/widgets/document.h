@@ -8,6 +8,7 @@
 #include <string>
 
 #include "tilam/core/ground/ground_filter.h"
+#include "tilam/core/ground/ground_split.h"
 #include "tilam/core/pipeline/pipeline.h"
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/progress.h"
@@ -22,19 +23,22 @@ struct InspectorDocument {
   std::shared_ptr<const Session> session;  ///< a session directory; null for a cloud file
   /// A cloud file: its points in the file's frame, intensity when the file has one; label = the classes the
   /// file holds (a PCD `ground` or `true_ground` field), or else the ground split computed when it was opened
-  /// (sensor at the origin, its height estimated).
+  /// (splitGround: the scan method around a sensor at the origin, or the map method for a map).
   PointCloud cloud;
-  double sensor_height_m = 0.0;  ///< cloud file: the sensor height the split assumed (0: classes from the file)
-  std::string description;       ///< one line: what was opened (format, counts)
+  /// Cloud file: the sensor height the scan method assumed (0: classes from the file, or the map method).
+  double sensor_height_m = 0.0;
+  std::string description;  ///< one line: what was opened (format, counts, where the classes came from)
 
   bool isSession() const { return session != nullptr; }
   std::size_t numScans() const { return session ? session->scans.size() : 1; }
 };
 
 /// Opens `path`: a directory with session.json, or any cloud file the readers know (PCD, PLY, KITTI .bin,
-/// uos .3d, CSV/XYZ/TXT). Errors name the file and the place in it (a truncated scan, a bad header, ...).
+/// uos .3d, CSV/XYZ/TXT). A cloud file without classes is split with `method` (Auto: detected, as
+/// `tilam ground`), the scan method with `ground`; the description says which method ran. Errors name the file
+/// and the place in it (a truncated scan, a bad header, ...).
 Result<InspectorDocument> openDocument(const std::filesystem::path& path, const GroundFilterSettings& ground = {},
-                                       const ProgressCallback& progress = {});
+                                       const ProgressCallback& progress = {}, GroundMethod method = GroundMethod::Auto);
 
 /// One pipeline run per method, shared read-only between threads.
 using MethodRuns = std::map<LocalizationMethod, std::shared_ptr<const PipelineResult>>;
