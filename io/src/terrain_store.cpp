@@ -438,14 +438,31 @@ Result<PaperTerrainModel> readPaper(const JsonDocument& doc) {
   return model;
 }
 
-// Parses the file and reads its header; `kind` gets the model kind.
-Result<JsonDocument> parseTerrainFile(const std::filesystem::path& json_path, std::string& kind) {
-  auto text = readWholeFile(json_path);
-  if (!text) return text.error();
-  auto doc = JsonDocument::parse(*text, json_path.string());
+// Parses the JSON text and reads its header; `kind` gets the model kind.
+Result<JsonDocument> parseTerrainText(std::string_view json_text, std::string_view source, std::string& kind) {
+  auto doc = JsonDocument::parse(json_text, source);
   if (!doc) return doc.error();
   TILAM_RETURN_IF_ERROR(readHeader(*doc, kind));
   return doc;
+}
+
+// Reads and parses the file and reads its header; `kind` gets the model kind.
+Result<JsonDocument> parseTerrainFile(const std::filesystem::path& json_path, std::string& kind) {
+  auto text = readWholeFile(json_path);
+  if (!text) return text.error();
+  return parseTerrainText(*text, json_path.string(), kind);
+}
+
+// Either kind, by the document's "kind".
+Result<std::shared_ptr<const TerrainModel>> readAnyModel(const JsonDocument& doc, const std::string& kind) {
+  if (kind == "surface") {
+    auto model = readSurface(doc);
+    if (!model) return model.error();
+    return std::shared_ptr<const TerrainModel>(std::make_shared<const SurfaceTerrainModel>(std::move(model).value()));
+  }
+  auto model = readPaper(doc);
+  if (!model) return model.error();
+  return std::shared_ptr<const TerrainModel>(std::make_shared<const PaperTerrainModel>(std::move(model).value()));
 }
 
 Status expectKind(const JsonDocument& doc, const std::string& kind, const char* expected) {
@@ -544,14 +561,14 @@ Result<std::shared_ptr<const TerrainModel>> readTerrainModel(const std::filesyst
   std::string kind;
   auto doc = parseTerrainFile(json_path, kind);
   if (!doc) return doc.error();
-  if (kind == "surface") {
-    auto model = readSurface(*doc);
-    if (!model) return model.error();
-    return std::shared_ptr<const TerrainModel>(std::make_shared<const SurfaceTerrainModel>(std::move(model).value()));
-  }
-  auto model = readPaper(*doc);
-  if (!model) return model.error();
-  return std::shared_ptr<const TerrainModel>(std::make_shared<const PaperTerrainModel>(std::move(model).value()));
+  return readAnyModel(*doc, kind);
+}
+
+Result<std::shared_ptr<const TerrainModel>> parseTerrainModel(std::string_view json_text, std::string_view source) {
+  std::string kind;
+  auto doc = parseTerrainText(json_text, source, kind);
+  if (!doc) return doc.error();
+  return readAnyModel(*doc, kind);
 }
 
 }  // namespace tilam

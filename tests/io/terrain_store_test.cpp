@@ -149,6 +149,25 @@ TEST(TerrainStore, PaperModelRoundTripsExactly) {
   EXPECT_EQ((*any)->kind(), "paper");
 }
 
+TEST(TerrainStore, ParseTerrainModelReadsTheTextOfEitherKind) {
+  const auto dir = freshDir();
+  const SurfaceTerrainModel surface = surfaceModel();
+  const PaperTerrainModel paper = paperModel();
+  ASSERT_TRUE(writeTerrainModel(dir / "surface.json", surface).isOk());
+  ASSERT_TRUE(writeTerrainModel(dir / "paper.json", paper).isOk());
+  const auto s = parseTerrainModel(readText(dir / "surface.json"), "mem/surface.json");
+  ASSERT_TRUE(s) << s.message();
+  EXPECT_EQ((*s)->kind(), "surface");
+  expectSamePredictions(surface, **s);
+  const auto p = parseTerrainModel(readText(dir / "paper.json"), "mem/paper.json");
+  ASSERT_TRUE(p) << p.message();
+  EXPECT_EQ((*p)->kind(), "paper");
+  expectSamePredictions(paper, **p);
+  const auto bad = parseTerrainModel("{\"format\": \"tilam-terrain\"}", "mem/bad.json");
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.message().rfind("mem/bad.json:", 0), 0u) << bad.message();
+}
+
 TEST(TerrainStore, HeightPngDecodesToTheNodeHeights) {
   const auto dir = freshDir();
   const SurfaceTerrainModel model = surfaceModel();

@@ -25,6 +25,7 @@
 
 #include <filesystem>
 #include <memory>
+#include <string_view>
 
 #include "tilam/core/result.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
@@ -54,5 +55,7 @@ Result<SurfaceTerrainModel> readSurfaceTerrainModel(const std::filesystem::path&
 Result<PaperTerrainModel> readPaperTerrainModel(const std::filesystem::path& json_path);
 /// Reads either kind, by the file's "kind".
 Result<std::shared_ptr<const TerrainModel>> readTerrainModel(const std::filesystem::path& json_path);
+/// readTerrainModel over the JSON text of a file; `source` names it in messages.
+Result<std::shared_ptr<const TerrainModel>> parseTerrainModel(std::string_view json_text, std::string_view source);
 
 }  // namespace tilam
