@@ -8,12 +8,22 @@ include(GNUInstallDirs)
 
 option(TILAM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(TILAM_BUILD_TESTS "Build the test suite" ON)
+option(TILAM_FUZZ "Build only core, io and the libFuzzer targets of tests/fuzz (clang, sanitizers)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(TBB REQUIRED)
+
+if(TILAM_FUZZ)
+  include(tests/fuzz/FuzzFlags.cmake)  # before core and io: they are instrumented too
+  add_subdirectory(core)
+  add_subdirectory(io)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
+
 find_package(Qt5 5.15 REQUIRED COMPONENTS Core Gui Widgets Network SerialPort WebSockets Charts Test)
 
 add_subdirectory(core)

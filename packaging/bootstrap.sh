@@ -7,6 +7,7 @@ set -euo pipefail
 packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config clang-format dpkg-dev file git
+  clang-14 libclang-rt-14-dev  # libFuzzer and the sanitizers of packaging/fuzz.sh
   # libraries
   libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev libtbb-dev
   libpcl-dev libvtk9-dev libvtk9-qt-dev libopencv-dev

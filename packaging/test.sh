@@ -14,6 +14,7 @@ cmake --build --preset ci --target format-check
 # One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections.
 xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \
   ctest --preset ci -j "${jobs}" --timeout 600
+packaging/fuzz.sh  # every reader of outside bytes under libFuzzer, ASan and UBSan, 20 s each
 
 (cd build/ci && cpack -G DEB)
 deb=$(ls build/ci/tilam_*.deb)

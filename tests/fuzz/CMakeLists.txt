@@ -1,0 +1,27 @@
+# libFuzzer targets, one per reader of outside bytes in io/ (configured only with TILAM_FUZZ=ON, which also
+# instruments core and io: FuzzFlags.cmake). Each target feeds the fuzzer's bytes to the in-memory entry point
+# of one reader and aborts when a successful parse breaks the reader's contract (fuzz_check.h). Seeds are in
+# corpus/<target>/, dictionaries in dict/; packaging/fuzz.sh builds and runs them all for a bounded time.
+
+set(TILAM_FUZZ_TARGETS
+  pcd           # parseScanPcd and parsePointCloud(Pcd): ascii, binary, binary_compressed
+  ply           # parsePointCloud(Ply): ascii, binary little and big endian
+  text_cloud    # parsePointCloud(Csv): CSV/XYZ text
+  uos_3d        # parsePointCloud(Uos3d)
+  uos_pose      # parseUosPose
+  kitti_bin     # parsePointCloud(KittiBin)
+  session_json  # parseSessionManifest
+  terrain_json  # parseTerrainModel
+  transform     # parseTransform
+)
+
+foreach(name IN LISTS TILAM_FUZZ_TARGETS)
+  add_executable(fuzz_${name} fuzz_${name}.cpp)
+  tilam_target_defaults(fuzz_${name})
+  target_link_libraries(fuzz_${name} PRIVATE tilam::io)
+  target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
+endforeach()
+
+add_custom_target(fuzz_targets)
+list(TRANSFORM TILAM_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE fuzz_executables)
+add_dependencies(fuzz_targets ${fuzz_executables})
