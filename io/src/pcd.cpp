@@ -7,6 +7,7 @@
 
 #include <pcl/io/lzf.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -318,7 +319,10 @@ Status decodeAscii(std::string_view bytes, std::string_view source, const PcdHea
     first_value[f] = field_of_value.size();
     field_of_value.insert(field_of_value.end(), h.fields[f].count, f);
   }
-  for (auto& column : out.values) column.reserve(static_cast<std::size_t>(h.points));
+  // A point line has at least two bytes per value (one character and a separator), so a POINTS that the data
+  // cannot hold (a corrupt header, "POINTS 1000000000" over a few lines) must not size the columns.
+  const std::uint64_t max_points = (bytes.size() - h.data_offset) / (2 * field_of_value.size()) + 1;
+  for (auto& column : out.values) column.reserve(static_cast<std::size_t>(std::min(h.points, max_points)));
   io_detail::LineReader reader(bytes, h.data_offset);
   reader.setLineNumber(h.data_line);
   std::string_view line;

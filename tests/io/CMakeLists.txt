@@ -4,6 +4,7 @@ tilam_add_test(io_tests
     cloud_readers_pcl_test.cpp
     cloud_readers_test.cpp
     csv_logs_test.cpp
+    fuzz_regression_test.cpp
     pcd_pcl_test.cpp
     pcd_test.cpp
     session_store_test.cpp
