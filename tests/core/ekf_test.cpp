@@ -265,11 +265,19 @@ TEST(Ekf, CovarianceStaysSymmetricPositiveDefiniteAndAnglesWrap) {
     ASSERT_GT(ekf.state()[kStateYaw], -M_PI);
     ASSERT_LE(ekf.state()[kStateYaw], M_PI);
   }
-  // A yaw measurement across the +-pi seam pulls the short way.
-  PoseEkf seam((Vector6d() << 0, 0, 0, M_PI - 0.01, 0, 0).finished(), Matrix6d::Identity() * 1e-2, settings);
-  ASSERT_EQ(seam.state().size(), kEkfStateSize);
+  // A yaw measurement across the +-pi seam pulls the short way: the innovation is +0.02 rad (not 0.02 - 2 pi),
+  // so the scalar Kalman update moves yaw from pi - 0.01 by K 0.02 with K = P / (P + R), across +pi, and the
+  // state wraps to -pi - 0.01 + K 0.02 (negative, just inside -pi). The long way (innovation 0.02 - 2 pi) would
+  // give pi - 0.01 - K (2 pi - 0.02), about -3.124 rad, 7.6 mrad off; an unwrapped state would stay above +pi.
+  const double p_yaw = 1e-2, r_yaw = settings.attitude_noise_rad * settings.attitude_noise_rad;
+  PoseEkf seam((Vector6d() << 0, 0, 0, M_PI - 0.01, 0, 0).finished(), Matrix6d::Identity() * p_yaw, settings);
   seam.updateAttitude({-M_PI + 0.01, 0.0, 0.0});
-  EXPECT_GT(std::abs(seam.state()[kStateYaw]), M_PI - 0.011);
+  const double gain = p_yaw / (p_yaw + r_yaw);
+  const double yaw = seam.state()[kStateYaw];
+  EXPECT_LT(yaw, 0.0) << "the update crossed +pi and must wrap to the negative side";
+  EXPECT_NEAR(yaw, -M_PI - 0.01 + gain * 0.02, 1e-12);
+  EXPECT_NEAR(seam.state()[kStatePitch], 0.0, 1e-15);
+  EXPECT_NEAR(seam.state()[kStateRoll], 0.0, 1e-15);
 }
 
 TEST(Ekf, TerrainConstraintIsSpacedByTravelAndGated) {
