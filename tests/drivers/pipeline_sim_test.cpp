@@ -129,16 +129,42 @@ TEST_F(PipelineSim, MapHoldsTheMergedScansWithTheirGroundSplit) {
 TEST_F(PipelineSim, InitialErrorIsForgottenAndTableThreeIsMeasured) {
   PipelineSettings settings;
   const PipelineResult nominal = run(*clean_, LocalizationMethod::Tilam);
-  Result<std::vector<ConvergenceRow>> rows =
-      convergenceStudy(*clean_, settings, nominal, {Eigen::Vector3d::Constant(0.2)}, 0.02);
+  const Eigen::Vector3d initial_error = Eigen::Vector3d::Constant(0.2);
+  const double threshold_m = 0.02;
+  Result<std::vector<ConvergenceRow>> rows = convergenceStudy(*clean_, settings, nominal, {initial_error}, threshold_m);
   ASSERT_TRUE(rows) << rows.message();
   ASSERT_EQ(rows->size(), 1u);
   const ConvergenceRow& row = rows->front();
   // The motion starts after the first scan's sweep (with the encoder's 10 Hz resolution).
   EXPECT_NEAR(row.start_s, clean_->manifest.scans[0].t_s + clean_->manifest.scans[0].duration_s, 0.11);
-  // At the latest the first ICP merge removes the error: it converges within the run.
-  EXPECT_GE(row.period_s, 0.0);
-  EXPECT_LT(row.period_s, clean_->imu.back().t_s);
+  ASSERT_GT(row.period_s, 0.0) << "a 0.35 m error cannot be within 2 cm from the start";
+
+  // What the period means, checked on the perturbed run itself: from start + period on, every pose stays within
+  // the threshold of the run without the error; the pose just before was outside it.
+  settings.initial_position_error_m = initial_error;
+  Result<PipelineResult> perturbed = runPipeline(*clean_, settings);
+  ASSERT_TRUE(perturbed) << perturbed.message();
+  const double converged_s = row.start_s + row.period_s;
+  double last_outside_s = -1.0;
+  std::size_t after = 0;
+  for (const StampedPose& p : perturbed->trajectory) {
+    if (p.t_s < row.start_s) continue;
+    const std::optional<Eigen::Isometry3d> q = interpolatePose(nominal.trajectory, p.t_s);
+    ASSERT_TRUE(q) << p.t_s;
+    const double distance = (p.T_W_B.translation() - q->translation()).norm();
+    if (p.t_s >= converged_s) {
+      ++after;
+      EXPECT_LE(distance, threshold_m) << "at t = " << p.t_s << " s, after the period ended at " << converged_s;
+    } else if (distance > threshold_m) {
+      last_outside_s = p.t_s;
+    }
+  }
+  EXPECT_GT(after, 0u) << "the period ends after the run";
+  ASSERT_GE(last_outside_s, row.start_s) << "never outside the threshold before the period ended";
+  // The last pose outside is the one just before the period's end (the trajectory's 10 Hz step).
+  EXPECT_LT(converged_s - last_outside_s, 0.11);
+  // The error goes at the first ICP merge, at the first used scan after the start (README, Table 3).
+  EXPECT_GT(row.distance_at_next_scan_m, threshold_m);
 }
 
 TEST_F(PipelineSim, MissingLogsAndBadSettingsAreErrors) {
