@@ -30,3 +30,11 @@ tilam_add_test(terrain_sim_tests
   SOURCES terrain_sim_test.cpp
   LIBS tilam::drivers
   LABELS drivers)
+
+# Accuracy regression with sensor noise: every method on the full-resolution paper scenario, seeds 1-5, each
+# mean marker error under a bound from a recorded measurement. Its own executable, so CTest runs it beside
+# the other suites.
+tilam_add_test(pipeline_noise_tests
+  SOURCES pipeline_noise_test.cpp
+  LIBS tilam::drivers
+  LABELS drivers)
