@@ -1,6 +1,7 @@
 // The main window's workflows with QTest: open, merge (accept, reject, cancel, undo), export, error dialogs.
 #include "tilam/widgets/main_window.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -10,8 +11,10 @@
 #include <QApplication>
 #include <QMessageBox>
 #include <QSignalSpy>
+#include <QTimer>
 
 #include "tilam/io/cloud_readers.h"
+#include "tilam/io/tum.h"
 #include "tilam/widgets/parameters_panel.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
@@ -65,6 +68,36 @@ class MainWindowTest : public ::testing::Test {
     for (QMessageBox* box : dialogs()) box->close();
     QApplication::processEvents();
   }
+  // acceptMerge(false) on a proposal the gate passed: it must start the task without asking. Should it ask
+  // anyway (a modal question that would block the test), a timer closes the question and the call fails.
+  ::testing::AssertionResult acceptUnforced() {
+    if (!window_->pendingMerge()) return ::testing::AssertionFailure() << "no pending merge";
+    if (!window_->pendingMerge()->registration.accepted)
+      return ::testing::AssertionFailure()
+             << "the quality gate rejected the merge: " << window_->pendingMerge()->registration.rejection_reason;
+    bool asked = false;
+    QTimer guard;
+    guard.setInterval(200);
+    QObject::connect(&guard, &QTimer::timeout, [&] {
+      if (QWidget* modal = QApplication::activeModalWidget()) {
+        asked = true;
+        modal->close();
+      }
+    });
+    guard.start();
+    ::testing::AssertionResult result = runTask([&] { window_->acceptMerge(false); });
+    guard.stop();
+    if (asked) return ::testing::AssertionFailure() << "acceptMerge asked before accepting a merge the gate passed";
+    return result;
+  }
+  // The document's run of `method` made again with the window's default parameters: the run the window made.
+  std::shared_ptr<const PipelineResult> rerun(LocalizationMethod method) const {
+    PipelineSettings settings = ParametersPanel().settings();
+    settings.method = method;
+    Result<std::shared_ptr<const PipelineResult>> r = runMethod(*window_->document(), settings);
+    EXPECT_TRUE(r) << r.message();
+    return r ? *r : nullptr;
+  }
   static fs::path outputDir() {
     const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR) / "main-window";
     fs::create_directories(dir);
@@ -91,8 +124,15 @@ TEST_F(MainWindowTest, MergeNextScanProposesThenAcceptAddsItToTheMap) {
   EXPECT_EQ(window_->sceneView()->scenes().size(), 2u) << "before and after, side by side";
   ASSERT_TRUE(window_->interactiveMap());
   const std::size_t before = window_->interactiveMap()->mergedScans().size();
+  // ICP landed on the simulator's pose of the scan (the map's frame is the truth's: scan 0 at its true pose),
+  // so the gate passes on its merit: accepted without forcing.
+  const Eigen::Isometry3d error =
+      groundTruthScanPose(*window_->document()->session, 1)->inverse() * proposal.T_W_B_after;
+  EXPECT_LT(error.translation().norm(), 0.03);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle() * 180.0 / M_PI, 0.3);
 
-  ASSERT_TRUE(runTask([&] { window_->acceptMerge(true); }));
+  ASSERT_TRUE(acceptUnforced());
+  EXPECT_TRUE(dialogs().empty()) << window_->lastError().toStdString();
   EXPECT_FALSE(window_->pendingMerge());
   ASSERT_TRUE(window_->interactiveMap());
   EXPECT_EQ(window_->interactiveMap()->mergedScans().size(), before + 1);
@@ -119,7 +159,7 @@ TEST_F(MainWindowTest, UndoTakesBackTheLastAcceptedMerge) {
   ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
   const std::uint64_t state = window_->interactiveMap()->stateId();
   const Eigen::Isometry3d pose = window_->interactiveMap()->pose(1);
-  ASSERT_TRUE(runTask([&] { window_->acceptMerge(true); }));
+  ASSERT_TRUE(acceptUnforced());
   ASSERT_TRUE(window_->interactiveMap()->isMerged(1));
   window_->undoMerge();
   EXPECT_FALSE(window_->interactiveMap()->isMerged(1));
@@ -184,17 +224,58 @@ TEST_F(MainWindowTest, MissingPathAndNonSessionDirectoryGiveDialogs) {
   EXPECT_EQ(window_->document(), nullptr);
 }
 
+// The exports read back with io's readers equal what they came from: the TILAM run the window shows (made
+// again here from the same document and parameters) and, after a merge, the interactive map.
+void expectSameCloud(const PointCloud& read, const PointCloud& written) {
+  ASSERT_EQ(read.size(), written.size());
+  ASSERT_EQ(read.label, written.label) << "the ground field";
+  ASSERT_EQ(read.line, written.line) << "the scan index";
+  ASSERT_EQ(read.intensity, written.intensity);
+  for (std::size_t i = 0; i < read.size(); ++i)  // x y z are written as F4
+    ASSERT_EQ(read.points[i], written.points[i].cast<float>().cast<double>()) << "point " << i;
+}
+
 TEST_F(MainWindowTest, ExportsMapAndTrajectoryThatReadBack) {
   ASSERT_TRUE(openSession());
+  const std::shared_ptr<const PipelineResult> tilam = rerun(LocalizationMethod::Tilam);
+  ASSERT_TRUE(tilam);
   const fs::path map = outputDir() / "map.pcd";
   const fs::path tum = outputDir() / "trajectory.tum";
   ASSERT_TRUE(runTask([&] { window_->exportMap(QString::fromStdString(map.string())); }));
   ASSERT_TRUE(runTask([&] { window_->exportTrajectory(QString::fromStdString(tum.string())); }));
   EXPECT_TRUE(dialogs().empty()) << window_->lastError().toStdString();
+
   Result<LoadedCloud> read = readPointCloud(map);
   ASSERT_TRUE(read) << read.message();
-  EXPECT_GT(read->cloud.size(), 10000u);
-  EXPECT_TRUE(fs::file_size(tum) > 1000);
+  ASSERT_GT(tilam->map_W.size(), 10000u);
+  expectSameCloud(read->cloud, tilam->map_W);
+
+  Result<Trajectory> poses = readTum(tum);
+  ASSERT_TRUE(poses) << poses.message();
+  ASSERT_EQ(poses->size(), tilam->trajectory.size());
+  for (std::size_t k = 0; k < poses->size(); ++k) {
+    const StampedPose& a = (*poses)[k];
+    const StampedPose& b = tilam->trajectory[k];
+    ASSERT_EQ(a.t_s, b.t_s) << "pose " << k;
+    ASSERT_EQ(a.T_W_B.translation(), b.T_W_B.translation()) << "pose " << k;
+    ASSERT_LT((a.T_W_B.linear() - b.T_W_B.linear()).norm(), 1e-12) << "pose " << k;
+  }
+}
+
+TEST_F(MainWindowTest, ExportAfterAMergeWritesTheInteractiveMap) {
+  ASSERT_TRUE(openSession());
+  ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
+  ASSERT_TRUE(acceptUnforced());
+  ASSERT_TRUE(window_->interactiveMap());
+  ASSERT_TRUE(window_->interactiveMap()->isMerged(1));
+  const PointCloud merged = window_->interactiveMap()->map();
+  const fs::path map = outputDir() / "interactive-map.pcd";
+  ASSERT_TRUE(runTask([&] { window_->exportMap(QString::fromStdString(map.string())); }));
+  EXPECT_TRUE(dialogs().empty()) << window_->lastError().toStdString();
+  Result<LoadedCloud> read = readPointCloud(map);
+  ASSERT_TRUE(read) << read.message();
+  expectSameCloud(read->cloud, merged);
+  EXPECT_NE(std::find(merged.line.begin(), merged.line.end(), 1), merged.line.end()) << "scan 1 is in it";
 }
 
 TEST_F(MainWindowTest, FailedExportSaysWhyAndKeepsTheExistingFile) {
