@@ -4,7 +4,9 @@
 #include "tilam/widgets/cloud_colors.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <set>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -13,20 +15,49 @@
 namespace tilam::widgets {
 namespace {
 
-TEST(ScenesTest, GroundViewLabelsEqualTheFilterAtTheGroundTruthPose) {
+// Oracle: the simulator's true class of every point (`true_ground`, the session scan's labels) and its pose.
+TEST(ScenesTest, GroundViewShowsTheScanAtItsTruePoseWithTheTrueClasses) {
   Result<std::vector<Scene>> scenes =
       buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   ASSERT_EQ(scenes->size(), 1u);
-  const PointCloud& shown = scenes->front().clouds.at(0).cloud;
+  const Scene& scene = scenes->front();
+  EXPECT_EQ(scene.clouds.at(0).color_mode, ColorMode::Class);
+  const PointCloud& shown = scene.clouds.at(0).cloud;
   const Session& session = *widgets_test::document().session;
+  const PointCloud& scan_L = session.scans[3].cloud_L;
+  const std::vector<PointLabel>& truth = scan_L.label;
+  ASSERT_EQ(shown.size(), scan_L.size());
+  ASSERT_EQ(shown.label.size(), shown.size());
+  ASSERT_EQ(truth.size(), scan_L.size()) << "the simulator labels every point";
+
+  // Where: each point at the simulator's pose of the scan.
   const Eigen::Isometry3d T_W_L = *groundTruthScanPose(session, 3) * session.manifest.robot.T_B_L;
-  const PointCloud scan_W = transformed(session.scans[3].cloud_L, T_W_L);
-  Result<std::vector<PointLabel>> labels =
-      classifyGround(scan_W, T_W_L.translation(), groundTruthScanPose(session, 3)->translation(), {});
-  ASSERT_TRUE(labels);
-  EXPECT_EQ(shown.label, *labels);
-  EXPECT_EQ(scenes->front().clouds.at(0).color_mode, ColorMode::Class);
+  for (std::size_t i = 0; i < shown.size(); ++i)
+    ASSERT_LT((shown.points[i].cast<double>() - T_W_L * scan_L.points[i].cast<double>()).norm(), 1e-4) << i;
+
+  // What: the classes against the true ones (measured on this scan: precision 0.9959, recall 1.0000).
+  std::size_t tp = 0, fp = 0, fn = 0, ground = 0, non_ground = 0;
+  for (std::size_t i = 0; i < shown.size(); ++i) {
+    if (truth[i] == PointLabel::Unknown) continue;
+    const bool predicted = shown.label[i] == PointLabel::Ground, actual = truth[i] == PointLabel::Ground;
+    tp += predicted && actual;
+    fp += predicted && !actual;
+    fn += !predicted && actual;
+    ground += actual;
+    non_ground += !actual;
+  }
+  ASSERT_GT(ground, shown.size() / 2) << "the scan is mostly terrain";
+  ASSERT_GT(non_ground, 100u) << "and has trees";
+  const double precision = static_cast<double>(tp) / static_cast<double>(tp + fp);
+  const double recall = static_cast<double>(tp) / static_cast<double>(tp + fn);
+  EXPECT_GE(precision, 0.993);
+  EXPECT_GE(recall, 0.998);
+  // The caption's score is that one.
+  char expected[96];
+  std::snprintf(expected, sizeof(expected), "against the true classes: precision %.3f, recall %.3f", precision, recall);
+  EXPECT_NE(std::find(scene.notes.begin(), scene.notes.end(), std::string(expected)), scene.notes.end())
+      << "no note \"" << expected << "\"";
 }
 
 TEST(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
