@@ -121,13 +121,25 @@ fs::path diffPathFor(const fs::path& actual_png) {
   return ::testing::AssertionFailure() << message.str();
 }
 
+GoldenMode goldenModeFrom(const char* update_goldens, const char* ci) {
+  GoldenMode mode;
+  mode.update = update_goldens != nullptr && std::strcmp(update_goldens, "1") == 0;
+  if (mode.update && ci != nullptr && *ci != '\0') {
+    mode.update = false;
+    mode.refusal = std::string("TILAM_UPDATE_GOLDENS=1 is refused because CI is set (CI=") + ci +
+                   "): updating would turn every golden test into a pass. Regenerate the goldens with CI "
+                   "unset and review them before committing (tests/widgets/golden/README.md).";
+  }
+  return mode;
+}
+
 ::testing::AssertionResult matchesGolden(const fs::path& actual_png, const std::string& name, int channel_tolerance,
                                          std::size_t max_pixels) {
-  const char* update = std::getenv("TILAM_UPDATE_GOLDENS");
-  const bool updating = update != nullptr && std::strcmp(update, "1") == 0;
-  auto result = matchesGoldenIn(TILAM_GOLDEN_DIR, actual_png, name, channel_tolerance, max_pixels, updating);
+  const GoldenMode mode = goldenModeFrom(std::getenv("TILAM_UPDATE_GOLDENS"), std::getenv("CI"));
+  if (!mode.refusal.empty()) return ::testing::AssertionFailure() << mode.refusal;
+  auto result = matchesGoldenIn(TILAM_GOLDEN_DIR, actual_png, name, channel_tolerance, max_pixels, mode.update);
   // An updated golden is worth a line in the log (an AssertionSuccess's message is not shown).
-  if (updating && result) std::cout << "[golden] " << result.message() << '\n';
+  if (mode.update && result) std::cout << "[golden] " << result.message() << '\n';
   return result;
 }
 

@@ -28,11 +28,22 @@ ImageDiff compareImages(const QImage& actual, const QImage& golden, int channel_
 /// pure red; the size of ImageDiff's comparison.
 QImage diffImage(const QImage& actual, const QImage& golden, int channel_tolerance);
 
+/// What the environment asks of matchesGolden: compare (the default), update the goldens, or neither.
+struct GoldenMode {
+  bool update = false;  ///< TILAM_UPDATE_GOLDENS=1: copy the actual over the golden
+  std::string refusal;  ///< non-empty: the request is refused (update asked for on CI); the test fails with it
+};
+
+/// The mode for the values of TILAM_UPDATE_GOLDENS and CI (null: unset). Updating turns every golden test into
+/// a pass, so it is refused when CI is set to anything non-empty (CI services set CI=true).
+GoldenMode goldenModeFrom(const char* update_goldens, const char* ci);
+
 /// The test helper: compares `actual_png` with tests/widgets/golden/<name>.png (the source folder, compile
 /// definition TILAM_GOLDEN_DIR); passes when pixels_over_tolerance <= max_pixels and the sizes match. On
 /// failure writes <actual>-diff.png (differing pixels red over a dimmed golden) next to the actual and returns
 /// a failure naming both files and the counts. When the environment variable TILAM_UPDATE_GOLDENS=1 is set,
-/// copies the actual over the golden instead and succeeds (with a message).
+/// copies the actual over the golden instead and succeeds (with a message), unless CI is set too: then it
+/// fails, saying why, and writes nothing.
 ::testing::AssertionResult matchesGolden(const std::filesystem::path& actual_png, const std::string& name,
                                          int channel_tolerance = 8, std::size_t max_pixels = 200);
 

@@ -3,7 +3,9 @@
 
 #include "golden_image.h"
 
+#include <cstdlib>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -172,6 +174,62 @@ TEST(MatchesGolden, UpdateCopiesTheActualOverTheGolden) {
   EXPECT_NE(std::string(result.message()).find("updated golden"), std::string::npos);
   EXPECT_TRUE(matchesGoldenIn(dir, dir / "actual.png", "ramp", 0, 0, false));
   EXPECT_FALSE(fs::exists(dir / "actual-diff.png"));
+}
+
+TEST(GoldenMode, UpdateOnlyWithTheFlagAndNeverOnCi) {
+  EXPECT_FALSE(goldenModeFrom(nullptr, nullptr).update);
+  EXPECT_FALSE(goldenModeFrom("0", nullptr).update);
+  EXPECT_FALSE(goldenModeFrom("yes", nullptr).update);
+  EXPECT_TRUE(goldenModeFrom("1", nullptr).update);
+  EXPECT_TRUE(goldenModeFrom("1", "").update) << "an empty CI is not set";
+  EXPECT_TRUE(goldenModeFrom(nullptr, nullptr).refusal.empty());
+  EXPECT_TRUE(goldenModeFrom(nullptr, "true").refusal.empty()) << "comparing on CI is what CI is for";
+  const GoldenMode on_ci = goldenModeFrom("1", "true");
+  EXPECT_FALSE(on_ci.update);
+  EXPECT_NE(on_ci.refusal.find("TILAM_UPDATE_GOLDENS=1 is refused because CI is set (CI=true)"), std::string::npos)
+      << on_ci.refusal;
+}
+
+// Sets an environment variable for the scope of the object, then restores what was there.
+class ScopedEnv {
+ public:
+  ScopedEnv(const char* name, const char* value) : name_(name) {
+    if (const char* old = std::getenv(name)) old_ = old;
+    ::setenv(name, value, 1);
+  }
+  ~ScopedEnv() {
+    if (old_)
+      ::setenv(name_.c_str(), old_->c_str(), 1);
+    else
+      ::unsetenv(name_.c_str());
+  }
+  ScopedEnv(const ScopedEnv&) = delete;
+  ScopedEnv& operator=(const ScopedEnv&) = delete;
+
+ private:
+  std::string name_;
+  std::optional<std::string> old_;
+};
+
+// The real helper with the real environment: with TILAM_UPDATE_GOLDENS=1 and CI set it fails with the refusal
+// and writes no golden (a name no golden has, so a regression would show as a new file in the source tree).
+TEST(MatchesGolden, UpdateIsRefusedWhenCiIsSet) {
+  const fs::path dir = freshDir("golden-refused");
+  save(gradient(), dir / "actual.png");
+  const std::string name = "refused-update-probe";
+  const fs::path golden = fs::path(TILAM_GOLDEN_DIR) / (name + ".png");
+  ASSERT_FALSE(fs::exists(golden)) << golden;
+  ::testing::AssertionResult result = ::testing::AssertionSuccess();
+  {
+    const ScopedEnv update("TILAM_UPDATE_GOLDENS", "1");
+    const ScopedEnv ci("CI", "true");
+    result = matchesGolden(dir / "actual.png", name);
+  }
+  const bool written = fs::exists(golden);
+  fs::remove(golden);  // never leave a probe in the source tree
+  EXPECT_FALSE(result) << "updating on CI passed: " << result.message();
+  EXPECT_NE(std::string(result.message()).find("refused because CI is set"), std::string::npos) << result.message();
+  EXPECT_FALSE(written) << golden << " was written on CI";
 }
 
 }  // namespace
