@@ -94,9 +94,48 @@ TEST(Cli, BenchSimulateWritesJsonWithBothThreadCounts) {
   CommandRun r = tilam("bench simulate --repeats 1 --json '" + json.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string text = slurp(json);
-  EXPECT_NE(text.find("\"bench\": \"simulate\""), std::string::npos) << text;
-  EXPECT_NE(text.find("\"threads\": 1"), std::string::npos) << text;
-  EXPECT_NE(text.find("\"median_s\""), std::string::npos) << text;
+  const nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
+  ASSERT_FALSE(doc.is_discarded()) << json << " is not JSON:\n" << text;
+  ASSERT_TRUE(doc.is_object()) << text;
+  EXPECT_EQ(doc.value("bench", ""), "simulate");
+  EXPECT_EQ(doc.value("scenario", ""), "paper");
+  EXPECT_EQ(doc.value("seed", -1), 1);
+  ASSERT_TRUE(doc.contains("hardware_concurrency") && doc["hardware_concurrency"].is_number_integer()) << text;
+  const int all = doc["hardware_concurrency"].get<int>();
+  ASSERT_GE(all, 1);
+  ASSERT_TRUE(doc.contains("cases") && doc["cases"].is_array()) << text;
+  // The paper scenario's LMS200: 361 turntable lines (0.5 deg over 180 deg) x 161 beams (-50..30 deg at 0.5 deg),
+  // and at the 0.25 deg fan 321 beams; each on all threads and on one.
+  const std::map<std::string, long> rays = {{"scenario", 361L * 161}, {"beam_step_0.25deg", 361L * 321}};
+  std::map<std::pair<std::string, int>, long> returns;
+  for (const nlohmann::json& c : doc["cases"]) {
+    ASSERT_TRUE(c.is_object()) << c.dump();
+    EXPECT_EQ(c.value("name", ""), "simulate_scan") << c.dump();
+    const std::string laser = c.value("laser", "");
+    ASSERT_EQ(rays.count(laser), 1u) << c.dump();
+    const int threads = c.value("threads", -1);
+    EXPECT_TRUE(threads == all || threads == 1) << c.dump();
+    EXPECT_EQ(c.value("rays", -1L), rays.at(laser)) << c.dump();
+    EXPECT_EQ(c.value("repeats", -1), 1) << c.dump();
+    const long n = c.value("returns", -1L);
+    EXPECT_GT(n, rays.at(laser) / 2) << "most rays hit the terrain: " << c.dump();
+    EXPECT_LE(n, rays.at(laser)) << c.dump();
+    const double median = c.value("median_s", -1.0), lo = c.value("min_s", -1.0), hi = c.value("max_s", -1.0);
+    EXPECT_GT(lo, 0.0) << c.dump();
+    EXPECT_LE(lo, median) << c.dump();
+    EXPECT_LE(median, hi) << c.dump();
+    EXPECT_NEAR(c.value("rays_per_s", -1.0), static_cast<double>(rays.at(laser)) / median,
+                1e-9 * static_cast<double>(rays.at(laser)) / median)
+        << c.dump();
+    returns[{laser, threads}] = n;
+  }
+  EXPECT_EQ(doc["cases"].size(), 4u) << text;
+  // Both thread counts per laser, and the same returns on each (the ray caster is deterministic).
+  for (const auto& [laser, count] : rays) {
+    ASSERT_EQ(returns.count({laser, all}), 1u) << laser << " on " << all << " threads: " << text;
+    ASSERT_EQ(returns.count({laser, 1}), 1u) << laser << " on 1 thread: " << text;
+    EXPECT_EQ(returns.at({laser, all}), returns.at({laser, 1})) << laser;
+  }
   EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
 }
 
