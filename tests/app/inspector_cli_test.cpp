@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <QImage>
@@ -59,13 +60,47 @@ std::string without(std::string text, const fs::path& path) {
 
 // ---------------------------------------------------------------------------------------------------------
 // Pixels. The views are drawn over a dark blue-grey gradient, RGB (23,26,33) at the bottom to (56,64,79) at
-// the top: no channel above 80, saturation (max-min)/max about 0.3. A pixel with a bright channel or a
-// strong hue is drawn content.
+// the top: no channel above 80, saturation (max-min)/max about 0.3. A view is checked by its own colours
+// (widgets/src/cloud_colors.cpp, the palette in tilam/widgets/scene.h) where its geometry is drawn, not by
+// bright pixels anywhere: the caption and the legend alone give those (they use the layers' colours too).
 
-bool isContent(QRgb p) {
-  const int r = qRed(p), g = qGreen(p), b = qBlue(p);
-  const int hi = std::max({r, g, b}), lo = std::min({r, g, b});
-  return hi > 120 || (hi > 20 && hi - lo > 0.6 * hi);
+// The largest channel difference between `p` and (r, g, b).
+int channelDistance(QRgb p, int r, int g, int b) {
+  return std::max({std::abs(qRed(p) - r), std::abs(qGreen(p) - g), std::abs(qBlue(p) - b)});
+}
+// palette::ramp: viridis through (68,1,84), (33,145,140), (253,231,37), linear in between; t in [0, 1].
+QRgb viridis(double t) {
+  const int lo[3] = {68, 1, 84}, mid[3] = {33, 145, 140}, hi[3] = {253, 231, 37};
+  const int* a = t < 0.5 ? lo : mid;
+  const int* b = t < 0.5 ? mid : hi;
+  const double s = t < 0.5 ? 2.0 * t : 2.0 * t - 1.0;
+  const auto c = [&](int i) { return static_cast<int>(a[i] + s * (b[i] - a[i]) + 0.5); };
+  return qRgb(c(0), c(1), c(2));
+}
+// A colour of the viridis ramp, as points are drawn (unlit): within 10 of one of 129 samples.
+bool isViridis(QRgb p) {
+  for (int k = 0; k <= 128; ++k) {
+    const QRgb c = viridis(k / 128.0);
+    if (channelDistance(p, qRed(c), qGreen(c), qBlue(c)) <= 10) return true;
+  }
+  return false;
+}
+// `p` is (r, g, b) under some shading: a multiple k of it with k in [0.35, 1.4], within 16 per channel, and
+// brighter than the background (a channel above 90).
+bool isShadeOf(QRgb p, int r, int g, int b) {
+  if (std::max({qRed(p), qGreen(p), qBlue(p)}) <= 90) return false;
+  const double dot = qRed(p) * r + qGreen(p) * g + qBlue(p) * b, norm = r * r + g * g + b * b;
+  const double k = dot / norm;
+  if (k < 0.35 || k > 1.4) return false;
+  return std::max({std::abs(qRed(p) - k * r), std::abs(qGreen(p) - k * g), std::abs(qBlue(p) - k * b)}) <= 16.0;
+}
+// A lit surface coloured by the viridis ramp (the terrain model's slope).
+bool isShadedViridis(QRgb p) {
+  for (int k = 8; k <= 128; ++k) {  // t < 1/16 is too dark to tell from the background
+    const QRgb c = viridis(k / 128.0);
+    if (isShadeOf(p, qRed(c), qGreen(c), qBlue(c))) return true;
+  }
+  return false;
 }
 // palette::kGround (60,200,75) and kNonGround (225,50,45); blue < 130 keeps kMergeTarget out of green.
 bool isGroundGreen(QRgb p) { return qGreen(p) > 150 && qRed(p) < 110 && qBlue(p) < 130; }
@@ -73,6 +108,12 @@ bool isNonGroundRed(QRgb p) { return qRed(p) > 180 && qGreen(p) < 90; }
 // palette::kMergeSource (255,140,0) and kMergeTarget (70,160,255), with room for blending at point edges.
 bool isMergeOrange(QRgb p) { return qRed(p) > 200 && qGreen(p) > 90 && qGreen(p) < 190 && qBlue(p) < 60; }
 bool isMergeBlue(QRgb p) { return qBlue(p) > 200 && qRed(p) < 120 && qGreen(p) > 110 && qGreen(p) < 210; }
+// The terrain view's ground points (235,235,235); the trajectory view's TILAM line palette::kTilam
+// (40,140,255) and markers palette::kMarker (255,220,0), both lit tubes, and its map non-ground (150,75,70).
+bool isTerrainGroundPoint(QRgb p) { return channelDistance(p, 235, 235, 235) <= 10; }
+bool isTilamBlue(QRgb p) { return isShadeOf(p, 40, 140, 255); }
+bool isMarkerYellow(QRgb p) { return isShadeOf(p, 255, 220, 0); }
+bool isMapNonGround(QRgb p) { return channelDistance(p, 150, 75, 70) <= 10; }
 
 // Pixels of `image` inside `area` for which `test` holds.
 template <class Test>
@@ -104,6 +145,10 @@ const std::string kBandSize = "--size " + std::to_string(kBandWidth) + "x" + std
 const QRect kBand(0, kCaptionRows, kBandWidth, kBandHeight - kCaptionRows - kLegendRows);
 const QRect kBandLeft(0, kCaptionRows, kBandWidth / 2, kBand.height());
 const QRect kBandRight(kBandWidth / 2, kCaptionRows, kBandWidth / 2, kBand.height());
+// The band without its left 120 columns, where a ramp's colour bar is drawn (2-10 % of the width, at most
+// 90 px, in the lower half): only the geometry is there.
+constexpr int kColorBarColumns = 120;
+const QRect kGeometry(kColorBarColumns, kCaptionRows, kBandWidth - kColorBarColumns, kBand.height());
 
 QImage readPng(const fs::path& png) { return QImage(QString::fromStdString(png.string())); }
 
@@ -159,28 +204,60 @@ class InspectorSession : public InspectorDisplay {
   }
 };
 
-class EveryView : public InspectorSession, public ::testing::WithParamInterface<const char*> {};
+// What a view draws in its own colours, and how many pixels of the geometry area at least.
+struct ViewColour {
+  const char* what;
+  bool (*test)(QRgb);
+  int min_pixels;
+};
+struct ViewColours {
+  const char* view;
+  std::vector<ViewColour> colours;
+};
 
-TEST_P(EveryView, RendersAPngOfTheRequestedSizeWithContent) {
-  const fs::path png = render(GetParam());
+// Minimums: about a third of what each view draws at 960 x 600 (measured on the seed-1 session: scan 23,434
+// viridis; ground 13,773 green, 9,661 red; terrain 63,832 shaded viridis, 6,670 grey; trajectory 297 blue,
+// 371 yellow, 9,306 brown; merge 18,055 orange, 15,137 blue; map 32,145 green, 9,482 red).
+const ViewColours kViewColours[] = {
+    {"scan", {{"points by height (viridis)", isViridis, 8000}}},
+    {"ground", {{"ground (green)", isGroundGreen, 4500}, {"non-ground (red)", isNonGroundRed, 3000}}},
+    {"terrain",
+     {{"the model by slope (shaded viridis)", isShadedViridis, 20000},
+      {"its ground points (light grey)", isTerrainGroundPoint, 2000}}},
+    {"trajectory",
+     {{"TILAM's trajectory (blue)", isTilamBlue, 100},
+      {"the markers (yellow)", isMarkerYellow, 120},
+      {"the map's non-ground points (brown)", isMapNonGround, 3000}}},
+    {"merge", {{"the scan (orange)", isMergeOrange, 6000}, {"the map (blue)", isMergeBlue, 5000}}},
+    {"map", {{"ground (green)", isGroundGreen, 10000}, {"non-ground (red)", isNonGroundRed, 3000}}},
+};
+
+void PrintTo(const ViewColours& v, std::ostream* os) { *os << v.view; }
+
+class EveryView : public InspectorSession, public ::testing::WithParamInterface<ViewColours> {};
+
+TEST_P(EveryView, RendersAPngOfTheRequestedSizeInTheViewsColours) {
+  const fs::path png = render(GetParam().view, kBandSize);
   ASSERT_TRUE(fs::exists(png)) << png;
   const QImage image = readPng(png);
   ASSERT_FALSE(image.isNull()) << png << " is not a readable PNG";
-  EXPECT_EQ(image.width(), kWidth);
-  EXPECT_EQ(image.height(), kHeight);
-  EXPECT_GE(countPixels(image, isContent), minContentPixels(image.rect())) << png << " is (nearly) blank";
+  ASSERT_EQ(image.size(), QSize(kBandWidth, kBandHeight)) << png;
+  for (const ViewColour& colour : GetParam().colours)
+    EXPECT_GE(countPixels(image, colour.test, kGeometry), colour.min_pixels)
+        << png << ": too little of " << colour.what << " where the geometry is";
   EXPECT_FALSE(fs::exists(png.string() + ".tmp"));
 }
 
-INSTANTIATE_TEST_SUITE_P(Views, EveryView, ::testing::ValuesIn(kViews),
-                         [](const ::testing::TestParamInfo<const char*>& info) { return std::string(info.param); });
+INSTANTIATE_TEST_SUITE_P(Views, EveryView, ::testing::ValuesIn(kViewColours),
+                         [](const ::testing::TestParamInfo<ViewColours>& info) {
+                           return std::string(info.param.view);
+                         });
 
-TEST_F(InspectorSession, GroundViewShowsGreenGroundAndRedNonGround) {
-  const fs::path png = render("ground", kBandSize);
+TEST_F(InspectorSession, SmallRenderHasTheRequestedSize) {
+  const fs::path png = render("map", kSize);
   const QImage image = readPng(png);
-  ASSERT_EQ(image.size(), QSize(kBandWidth, kBandHeight)) << png;
-  EXPECT_GE(countPixels(image, isGroundGreen, kBand), minContentPixels(kBand)) << png << ": no ground (green)";
-  EXPECT_GE(countPixels(image, isNonGroundRed, kBand), minContentPixels(kBand)) << png << ": no non-ground (red)";
+  ASSERT_FALSE(image.isNull()) << png;
+  EXPECT_EQ(image.size(), QSize(kWidth, kHeight));
 }
 
 TEST_F(InspectorSession, MergeViewShowsTheScanOverTheMapBeforeAndAfterIcp) {
@@ -237,15 +314,19 @@ class InspectorCloud : public InspectorDisplay {
   fs::path dir_, cloud_;
 };
 
-TEST_F(InspectorCloud, GroundAndMapViewsOfACloudFileRender) {
+// The grid is ground (green) and the post non-ground (red), split on opening, in both views (measured: 31,935
+// green and 507 red pixels).
+TEST_F(InspectorCloud, GroundAndMapViewsOfACloudFileShowItsSplit) {
   for (const std::string view : {"ground", "map"}) {
     const fs::path png = dir_ / (view + ".png");
-    const CommandRun r = render(cloud_, view, png);
+    const CommandRun r =
+        inspector(quoted(cloud_) + " --view " + view + " " + kBandSize + " --screenshot " + quoted(png));
     EXPECT_EQ(r.exit_code, 0) << view << ": " << r.err;
     const QImage image = readPng(png);
     ASSERT_FALSE(image.isNull()) << png;
-    EXPECT_EQ(image.size(), QSize(kWidth, kHeight)) << view;
-    EXPECT_GE(countPixels(image, isContent), minContentPixels(image.rect())) << png << " is (nearly) blank";
+    ASSERT_EQ(image.size(), QSize(kBandWidth, kBandHeight)) << view;
+    EXPECT_GE(countPixels(image, isGroundGreen, kGeometry), 10000) << png << ": the grid is not green";
+    EXPECT_GE(countPixels(image, isNonGroundRed, kGeometry), 150) << png << ": the post is not red";
   }
 }
 
