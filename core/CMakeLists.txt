@@ -1,6 +1,7 @@
 # tilam::core -- data model and algorithms. Eigen and the standard library only: no Qt, VTK or PCL
 # (tests/core/layering checks this).
 tilam_library(core SOURCES
+  src/format.cpp
   src/ground/ground_filter.cpp
   src/localization/ekf.cpp
   src/pipeline/evaluation.cpp

@@ -2,13 +2,13 @@
 #include <cmath>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "cli/commands.h"
 #include "cli/console.h"
+#include "tilam/core/format.h"
 #include "tilam/io/session_store.h"
 
 namespace tilam::cli {
@@ -18,12 +18,6 @@ struct InfoOptions {
   std::string dir;
   bool json = false;
 };
-
-std::string fixed(double value, int decimals) {
-  std::ostringstream s;
-  s << std::fixed << std::setprecision(decimals) << value;
-  return s.str();
-}
 
 std::string present(bool has, std::string_view file, std::size_t count, std::string_view what) {
   if (!has) return std::string(file) + " absent";
@@ -43,23 +37,23 @@ void printText(const std::string& dir, const SessionSummary& s) {
   std::cout << "scans         " << s.num_scans << ", " << s.total_points << " points in all\n";
   for (const SessionScanSummary& scan : s.scans) {
     std::cout << "  " << std::setw(3) << std::setfill('0') << scan.index << std::setfill(' ') << "  t " << std::setw(7)
-              << fixed(scan.t_s, 1) << " s  sweep " << fixed(scan.duration_s, 1) << " s  " << std::setw(7)
+              << formatFixed(scan.t_s, 1) << " s  sweep " << formatFixed(scan.duration_s, 1) << " s  " << std::setw(7)
               << scan.num_points << " points" << (scan.has_raw ? "  raw" : "")
               << (scan.has_labels ? "  true labels" : "") << "\n";
   }
-  std::cout << "duration      " << fixed(s.duration_s, 1) << " s (" << fixed(s.start_s, 1) << " to "
-            << fixed(s.end_s, 1) << " s)\n";
+  std::cout << "duration      " << formatFixed(s.duration_s, 1) << " s (" << formatFixed(s.start_s, 1) << " to "
+            << formatFixed(s.end_s, 1) << " s)\n";
   std::cout << "path length   ";
   if (s.ground_truth_path_length_m)
-    std::cout << fixed(*s.ground_truth_path_length_m, 2) << " m driven (ground truth), ";
-  std::cout << fixed(s.planned_path_length_m, 2) << " m planned\n"
+    std::cout << formatFixed(*s.ground_truth_path_length_m, 2) << " m driven (ground truth), ";
+  std::cout << formatFixed(s.planned_path_length_m, 2) << " m planned\n"
             << "logs          " << present(m.has_imu, kImuLogFileName, s.num_imu_samples, "samples") << ", "
             << present(m.has_odometry, kOdometryLogFileName, s.num_odometry_samples, "samples") << "\n"
             << "ground truth  " << present(m.has_ground_truth, kGroundTruthFileName, s.num_ground_truth_poses, "poses")
             << ", " << present(m.has_markers, kMarkersFileName, s.num_markers, "markers") << "\n"
-            << "robot         footprint " << fixed(m.robot.footprint_length_m, 3) << " m x "
-            << fixed(m.robot.footprint_width_m, 3) << " m, laser at (" << fixed(t_B_L.x(), 3) << ", "
-            << fixed(t_B_L.y(), 3) << ", " << fixed(t_B_L.z(), 3) << ") m in B\n"
+            << "robot         footprint " << formatFixed(m.robot.footprint_length_m, 3) << " m x "
+            << formatFixed(m.robot.footprint_width_m, 3) << " m, laser at (" << formatFixed(t_B_L.x(), 3) << ", "
+            << formatFixed(t_B_L.y(), 3) << ", " << formatFixed(t_B_L.z(), 3) << ") m in B\n"
             << "laser         " << m.laser.model << ", " << toString(m.laser.convention) << ", beams "
             << m.laser.beam_min_deg << ".." << m.laser.beam_max_deg << " deg step " << m.laser.beam_step_deg
             << ", turntable " << m.laser.turntable_min_deg << ".." << m.laser.turntable_max_deg << " deg step "

@@ -1,5 +1,4 @@
 // tilam merge: registers SOURCE onto TARGET (any two reader formats) with the TILAM registration engine.
-#include <cmath>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -54,8 +53,7 @@ int runMerge(const MergeOptions& o) {
     T_init = *T;
   } else if (!o.init_pose.empty()) {
     const auto& p = o.init_pose;
-    constexpr double kDeg = M_PI / 180.0;
-    T_init = makeTransform({p[0], p[1], p[2]}, {p[5] * kDeg, p[4] * kDeg, p[3] * kDeg});
+    T_init = makeTransform({p[0], p[1], p[2]}, {p[5] * kDegToRad, p[4] * kDegToRad, p[3] * kDegToRad});
   }
 
   Result<PointCloud> source = readInput(o.source, "SOURCE");

@@ -1,6 +1,5 @@
 // tilam process / tilam compare: the TILAM pipeline and its baselines over recorded sessions.
 #include <cmath>
-#include <cstdio>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -11,6 +10,7 @@
 
 #include "cli/commands.h"
 #include "cli/console.h"
+#include "tilam/core/format.h"
 #include "tilam/core/pipeline/pipeline.h"
 #include "tilam/core/pipeline/report.h"
 #include "tilam/io/atomic_file.h"
@@ -46,12 +46,6 @@ struct CompareOptions {
   PipelineOptions pipeline;
   std::string markdown_out, json_out;
 };
-
-std::string fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
-}
 
 Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method) {
   PipelineSettings s;
@@ -111,10 +105,10 @@ std::string summaryLine(const ProcessReport& r) {
                      " scans, " + std::to_string(r.num_icp_accepted) + "/" + std::to_string(r.num_icp_matches) +
                      " ICP matches accepted";
   if (r.markers)
-    line += ", marker error d mean " + fixed(r.markers->d.mean_m, 4) + " m (max " + fixed(r.markers->d.max_abs_m, 4) +
-            " m)";
-  if (r.trajectory_errors) line += ", ATE RMSE " + fixed(r.trajectory_errors->ate.rms_m, 4) + " m";
-  line += ", time " + fixed(r.timing.total_s, 3) + " s";
+    line += ", marker error d mean " + formatFixed(r.markers->d.mean_m, 4) + " m (max " +
+            formatFixed(r.markers->d.max_abs_m, 4) + " m)";
+  if (r.trajectory_errors) line += ", ATE RMSE " + formatFixed(r.trajectory_errors->ate.rms_m, 4) + " m";
+  line += ", time " + formatFixed(r.timing.total_s, 3) + " s";
   return line;
 }
 
@@ -134,8 +128,8 @@ int runProcess(const ProcessOptions& o) {
   } else {
     std::cout << summaryLine(run->report) << "\n";
     for (const ConvergenceRow& c : run->report.convergence)
-      std::cout << "  initial error " << fixed(c.initial_error_m.x(), 2) << " m per axis: "
-                << (c.period_s >= 0.0 ? "converges in " + fixed(c.period_s, 1) + " s"
+      std::cout << "  initial error " << formatFixed(c.initial_error_m.x(), 2) << " m per axis: "
+                << (c.period_s >= 0.0 ? "converges in " + formatFixed(c.period_s, 1) + " s"
                                       : std::string("does not converge"))
                 << "\n";
     std::cout << "results: " << run->results_dir << "\n";
@@ -162,14 +156,15 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
           std::to_string(r.num_icp_accepted) + "/" + std::to_string(r.num_icp_matches) + " | ";
     if (r.markers) {
       const MarkerErrors& m = *r.markers;
-      md += fixed(m.d.mean_m, 4) + " | " + fixed(m.d.variance_m2, 5) + " | " + fixed(m.d.max_abs_m, 4) + " | " +
-            fixed(m.x.mean_m, 4) + " | " + fixed(m.y.mean_m, 4) + " | " + fixed(m.z.mean_m, 4) + " | ";
+      md += formatFixed(m.d.mean_m, 4) + " | " + formatFixed(m.d.variance_m2, 5) + " | " +
+            formatFixed(m.d.max_abs_m, 4) + " | " + formatFixed(m.x.mean_m, 4) + " | " + formatFixed(m.y.mean_m, 4) +
+            " | " + formatFixed(m.z.mean_m, 4) + " | ";
     } else {
       md += "| | | | | | ";
     }
-    md += (r.trajectory_errors ? fixed(r.trajectory_errors->ate.rms_m, 4) : std::string()) + " | " +
-          fixed(r.timing.localization_total_s, 4) + " | " + fixed(r.timing.matching_total_s, 4) + " | " +
-          fixed(r.timing.total_s, 4) + " |\n";
+    md += (r.trajectory_errors ? formatFixed(r.trajectory_errors->ate.rms_m, 4) : std::string()) + " | " +
+          formatFixed(r.timing.localization_total_s, 4) + " | " + formatFixed(r.timing.matching_total_s, 4) + " | " +
+          formatFixed(r.timing.total_s, 4) + " |\n";
   }
   // Means over the sessions (the paper averages five trials).
   std::size_t num_sessions = 0;
@@ -200,9 +195,9 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
         if (is_best) ++best;
       }
       if (n == 0) continue;
-      md += "| " + v + " | " + fixed(d / n, 4) + " | " + fixed(var / n, 5) + " | " + fixed(x / n, 4) + " | " +
-            fixed(y / n, 4) + " | " + fixed(z / n, 4) + " | " + fixed(matches / n, 1) + " | " + fixed(total / n, 4) +
-            " | " + std::to_string(best) + " of " + std::to_string(n) + " |\n";
+      md += "| " + v + " | " + formatFixed(d / n, 4) + " | " + formatFixed(var / n, 5) + " | " + formatFixed(x / n, 4) +
+            " | " + formatFixed(y / n, 4) + " | " + formatFixed(z / n, 4) + " | " + formatFixed(matches / n, 1) +
+            " | " + formatFixed(total / n, 4) + " | " + std::to_string(best) + " of " + std::to_string(n) + " |\n";
     }
   }
   return md;
@@ -214,15 +209,15 @@ std::string convergenceMarkdown(const std::vector<Row>& rows) {
     if (row.report.convergence.empty()) continue;
     if (md.empty()) {
       md = "\nTable 3 (TILAM, convergence period from the start of the motion, threshold " +
-           fixed(row.report.convergence[0].threshold_m, 3) + " m):\n\n| session |";
-      for (const ConvergenceRow& c : row.report.convergence) md += " " + fixed(c.initial_error_m.x(), 2) + " m |";
+           formatFixed(row.report.convergence[0].threshold_m, 3) + " m):\n\n| session |";
+      for (const ConvergenceRow& c : row.report.convergence) md += " " + formatFixed(c.initial_error_m.x(), 2) + " m |";
       md += "\n|---|";
       for (std::size_t i = 0; i < row.report.convergence.size(); ++i) md += "---|";
       md += "\n";
     }
     md += "| " + row.session + " |";
     for (const ConvergenceRow& c : row.report.convergence)
-      md += " " + (c.period_s >= 0.0 ? fixed(c.period_s, 1) + " s" : std::string("no")) + " |";
+      md += " " + (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) + " s" : std::string("no")) + " |";
     md += "\n";
   }
   if (!md.empty()) md += "| paper | 3.5 s | 4 s | 28 s | 32 s |\n";

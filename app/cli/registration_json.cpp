@@ -1,6 +1,5 @@
 #include "cli/registration_json.h"
 
-#include <cmath>
 #include <iomanip>
 #include <sstream>
 
@@ -51,9 +50,9 @@ std::string describeRegistration(const RegistrationResult& r) {
   }
   const EulerZYX e = eulerFromRotation(r.T_target_source.linear());
   const Eigen::Vector3d t = r.T_target_source.translation();
-  constexpr double kDeg = 180.0 / M_PI;
   s << std::setprecision(4) << "pose          x " << t.x() << " m, y " << t.y() << " m, z " << t.z() << " m, roll "
-    << e.roll_rad * kDeg << " deg, pitch " << e.pitch_rad * kDeg << " deg, yaw " << e.yaw_rad * kDeg << " deg\n";
+    << e.roll_rad * kRadToDeg << " deg, pitch " << e.pitch_rad * kRadToDeg << " deg, yaw " << e.yaw_rad * kRadToDeg
+    << " deg\n";
   s << "quality       " << (r.converged ? "converged" : "NOT converged") << " in " << r.iterations
     << " iterations, inliers " << r.num_inliers << "/" << r.num_source_points << " (" << std::setprecision(1)
     << 100.0 * r.inlier_ratio << "%), RMS " << std::setprecision(4) << r.rms_m << " m\n";

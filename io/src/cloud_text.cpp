@@ -7,6 +7,7 @@
 
 #include "cloud_formats.h"
 #include "text.h"
+#include "tilam/core/rotation.h"
 #include "tilam/io/atomic_file.h"
 
 namespace tilam {
@@ -157,7 +158,7 @@ Eigen::Vector3d pointFromUos(const Eigen::Vector3d& p_3dtk_cm) {
 }
 
 Eigen::Isometry3d uosPoseToOurs(const Eigen::Vector3d& position_3dtk_cm, const Eigen::Vector3d& theta_3dtk_deg) {
-  const Eigen::Vector3d theta_rad = theta_3dtk_deg * (M_PI / 180.0);
+  const Eigen::Vector3d theta_rad = theta_3dtk_deg * kDegToRad;
   // EulerToMatrix4 of 3DTK's globals.icc, written as a product of textbook rotations.
   const Eigen::Matrix3d M = (Eigen::AngleAxisd(theta_rad.x(), Eigen::Vector3d::UnitX()) *
                              Eigen::AngleAxisd(theta_rad.y(), Eigen::Vector3d::UnitY()) *

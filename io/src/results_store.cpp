@@ -1,13 +1,14 @@
 #include "tilam/io/results_store.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <system_error>
 
 #include <nlohmann/json.hpp>
 
 #include "file_util.h"
+#include "tilam/core/format.h"
+#include "tilam/core/rotation.h"
 #include "tilam/io/atomic_file.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/terrain_store.h"
@@ -18,8 +19,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-constexpr double kRadToDeg = 180.0 / M_PI;
 
 json statsJson(const ErrorStats& s) {
   return {{"mean_m", s.mean_m},
@@ -69,12 +68,6 @@ json scanJson(const ScanOutcome& s) {
   }
   j["seconds"] = {{"ground", s.ground_s}, {"registration", s.registration_s}, {"map", s.map_s}};
   return j;
-}
-
-std::string fixed(double value, int digits) {
-  char buffer[64];
-  std::snprintf(buffer, sizeof(buffer), "%.*f", digits, value);
-  return buffer;
 }
 
 }  // namespace
@@ -173,33 +166,35 @@ std::string formatReportMarkdown(const ProcessReport& r) {
           "columns say \"variance (m)\").\n\n";
     md += "| | mean x | var x | mean y | var y | mean z | var z | mean d | var d |\n";
     md += "|---|---|---|---|---|---|---|---|---|\n";
-    md += "| " + r.variant + " | " + fixed(m.x.mean_m, 4) + " | " + fixed(m.x.variance_m2, 5) + " | " +
-          fixed(m.y.mean_m, 4) + " | " + fixed(m.y.variance_m2, 5) + " | " + fixed(m.z.mean_m, 4) + " | " +
-          fixed(m.z.variance_m2, 5) + " | " + fixed(m.d.mean_m, 4) + " | " + fixed(m.d.variance_m2, 5) + " |\n";
+    md += "| " + r.variant + " | " + formatFixed(m.x.mean_m, 4) + " | " + formatFixed(m.x.variance_m2, 5) + " | " +
+          formatFixed(m.y.mean_m, 4) + " | " + formatFixed(m.y.variance_m2, 5) + " | " + formatFixed(m.z.mean_m, 4) +
+          " | " + formatFixed(m.z.variance_m2, 5) + " | " + formatFixed(m.d.mean_m, 4) + " | " +
+          formatFixed(m.d.variance_m2, 5) + " |\n";
     md += "| paper TILAM | -0.0126 | 0.0898 | 0.0326 | 0.0105 | -0.0165 | 0.0018 | 0.0386 | 0.0904 |\n";
     md += "| paper ICP-based SLAM | -0.0125 | 0.1324 | -0.2016 | 0.0842 | -0.0781 | 0.0288 | 0.2166 | 0.1595 |\n\n";
   }
   if (r.trajectory_errors) {
     const TrajectoryErrors& t = *r.trajectory_errors;
     md += "Full ground-truth trajectory (" + std::to_string(t.num_poses) + " poses): ATE RMSE " +
-          fixed(t.ate.rms_m, 4) + " m, mean " + fixed(t.ate.mean_m, 4) + " m, max " + fixed(t.ate.max_abs_m, 4) +
-          " m; RPE over " + fixed(t.rpe_distance_m, 1) + " m: RMSE " + fixed(t.rpe.rms_m, 4) + " m.\n\n";
+          formatFixed(t.ate.rms_m, 4) + " m, mean " + formatFixed(t.ate.mean_m, 4) + " m, max " +
+          formatFixed(t.ate.max_abs_m, 4) + " m; RPE over " + formatFixed(t.rpe_distance_m, 1) + " m: RMSE " +
+          formatFixed(t.rpe.rms_m, 4) + " m.\n\n";
   }
   const TimingTable& t = r.timing;
   md += "## Table 2: computation time\n\n";
   md += "Wall clock on this machine (the paper's 2012 hardware was slower).\n\n";
   md += "| | localization | matching | total |\n|---|---|---|---|\n";
-  md += "| " + r.variant + " | " + fixed(mean(t.localization_s), 4) + " s × " +
-        std::to_string(t.localization_s.size()) + " = " + fixed(t.localization_total_s, 4) + " s | " +
-        fixed(mean(t.matching_s), 4) + " s × " + std::to_string(t.matching_s.size()) + " = " +
-        fixed(t.matching_total_s, 4) + " s | " + fixed(t.total_s, 4) + " s |\n";
+  md += "| " + r.variant + " | " + formatFixed(mean(t.localization_s), 4) + " s × " +
+        std::to_string(t.localization_s.size()) + " = " + formatFixed(t.localization_total_s, 4) + " s | " +
+        formatFixed(mean(t.matching_s), 4) + " s × " + std::to_string(t.matching_s.size()) + " = " +
+        formatFixed(t.matching_total_s, 4) + " s | " + formatFixed(t.total_s, 4) + " s |\n";
   md += "| paper TILAM | 0.09 s × 3 = 0.27 s | 1.2 s × 2 = 2.4 s | 2.67 s |\n";
   md += "| paper ICP-based SLAM | 0.02 s × 5 = 0.1 s | 1.2 s × 5 = 6 s | 6.1 s |\n\n";
-  md += "The whole run (wall clock, everything but reading the session): " + fixed(t.wall_clock_s, 4) + " s.\n\n";
+  md += "The whole run (wall clock, everything but reading the session): " + formatFixed(t.wall_clock_s, 4) + " s.\n\n";
   if (!r.convergence.empty()) {
     md += "## Table 3: convergence from an initial position error\n\n";
-    md += "Period from the start of the motion until the run stays within " + fixed(r.convergence[0].threshold_m, 3) +
-          " m of the run without the error.\n\n";
+    md += "Period from the start of the motion until the run stays within " +
+          formatFixed(r.convergence[0].threshold_m, 3) + " m of the run without the error.\n\n";
     md += "| initial error (m) | convergence period (s) | paper (s) | distance at the next scan (m) |\n";
     md += "|---|---|---|---|\n";
     const char* paper[] = {"3.5", "4", "28", "32"};
@@ -209,16 +204,16 @@ std::string formatReportMarkdown(const ProcessReport& r) {
       std::string paper_value = "-";
       for (int k = 0; k < 4; ++k)
         if (e.isApprox(Eigen::Vector3d::Constant(0.1 * (k + 1)), 1e-9)) paper_value = paper[k];
-      md += "| (" + fixed(e.x(), 2) + ", " + fixed(e.y(), 2) + ", " + fixed(e.z(), 2) + ") | " +
-            (c.period_s >= 0.0 ? fixed(c.period_s, 1) : std::string("not within the run")) + " | " + paper_value +
-            " | " + fixed(c.distance_at_next_scan_m, 4) + " |\n";
+      md += "| (" + formatFixed(e.x(), 2) + ", " + formatFixed(e.y(), 2) + ", " + formatFixed(e.z(), 2) + ") | " +
+            (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) : std::string("not within the run")) + " | " + paper_value +
+            " | " + formatFixed(c.distance_at_next_scan_m, 4) + " |\n";
     }
     md += "\n";
   }
   md += "## Scans\n\n| scan | t (s) | used | ground | non-ground | ICP | inliers | RMS (m) | correction (m) |\n";
   md += "|---|---|---|---|---|---|---|---|---|\n";
   for (const ScanOutcome& s : r.scans) {
-    md += "| " + std::to_string(s.scan_index) + " | " + fixed(s.t_s, 1) + " | " + (s.used ? "yes" : "no") + " | ";
+    md += "| " + std::to_string(s.scan_index) + " | " + formatFixed(s.t_s, 1) + " | " + (s.used ? "yes" : "no") + " | ";
     if (!s.used) {
       md += "| | | | | |\n";
       continue;
@@ -227,8 +222,8 @@ std::string formatReportMarkdown(const ProcessReport& r) {
     if (s.registration) {
       const RegistrationResult& reg = *s.registration;
       md += std::string(reg.accepted ? "accepted" : "rejected: " + reg.rejection_reason) + " | " +
-            fixed(reg.inlier_ratio, 3) + " | " + fixed(reg.rms_m, 3) + " | " +
-            fixed((s.T_W_B_prior.inverse() * s.T_W_B).translation().norm(), 4) + " |\n";
+            formatFixed(reg.inlier_ratio, 3) + " | " + formatFixed(reg.rms_m, 3) + " | " +
+            formatFixed((s.T_W_B_prior.inverse() * s.T_W_B).translation().norm(), 4) + " |\n";
     } else {
       md += "reference | | | |\n";
     }
@@ -258,9 +253,7 @@ Status writeRunResults(const fs::path& dir, const PipelineResult& result, const 
     fs::create_directory(*temp / "terrain", ec);
     if (ec) return Error(name + ": cannot create the terrain directory: " + ec.message());
     for (const TerrainSnapshot& t : result.terrain_models) {
-      char file[32];
-      std::snprintf(file, sizeof(file), "%03d.json", t.scan_index);
-      const fs::path path = *temp / "terrain" / file;
+      const fs::path path = *temp / "terrain" / (formatZeroPadded(t.scan_index, 3) + ".json");
       if (t.surface) TILAM_RETURN_IF_ERROR(writeTerrainModel(path, *t.surface));
       if (t.paper) TILAM_RETURN_IF_ERROR(writeTerrainModel(path, *t.paper));
     }

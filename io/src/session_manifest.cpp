@@ -1,12 +1,12 @@
 // session.json <-> SessionManifest: the one place where the manifest's JSON mapping lives (layout in
 // session_store.h).
 
-#include <cstdio>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "json_document.h"
+#include "tilam/core/format.h"
 #include "tilam/io/session_store.h"
 
 namespace tilam {
@@ -278,9 +278,7 @@ Status readManifest(const JsonDocument& doc, SessionManifest& m) {
 }  // namespace
 
 std::string sessionScanFileName(std::size_t index) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "scans/%03zu.pcd", index);
-  return buffer;
+  return "scans/" + formatZeroPadded(static_cast<std::int64_t>(index), 3) + ".pcd";
 }
 
 Result<SessionManifest> parseSessionManifest(std::string_view json_text, std::string_view source) {

@@ -15,8 +15,6 @@
 namespace tilam {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
-
 Result<std::string> encodeKitti(const Trajectory& trajectory) {
   return io_detail::encodePoseLines(trajectory, "",
                                     {"r00", "r01", "r02", "tx", "r10", "r11", "r12", "ty", "r20", "r21", "r22", "tz"},

@@ -1,5 +1,5 @@
 tilam_add_test(core_tests
-  SOURCES rotation_test.cpp scan_test.cpp point_cloud_test.cpp session_test.cpp trajectory_test.cpp
+  SOURCES format_test.cpp rotation_test.cpp scan_test.cpp point_cloud_test.cpp session_test.cpp trajectory_test.cpp
           terrain_profile_test.cpp
   LIBS tilam::core
   LABELS core)

@@ -63,6 +63,13 @@ TEST(Rotation, GimbalLockStillReproducesTheRotation) {
   }
 }
 
+TEST(Rotation, DegreeRadianConstantsAgreeWithTheMathLibrary) {
+  EXPECT_DOUBLE_EQ(90.0 * kDegToRad, std::acos(0.0));
+  EXPECT_DOUBLE_EQ(180.0 * kDegToRad, std::atan2(0.0, -1.0));
+  EXPECT_DOUBLE_EQ(std::atan(1.0) * kRadToDeg, 45.0);
+  EXPECT_DOUBLE_EQ(kDegToRad * kRadToDeg, 1.0);
+}
+
 TEST(Rotation, WrapAngleIntoHalfOpenInterval) {
   EXPECT_DOUBLE_EQ(wrapAngle(M_PI), M_PI);
   EXPECT_DOUBLE_EQ(wrapAngle(-M_PI), M_PI);

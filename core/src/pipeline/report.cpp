@@ -1,19 +1,11 @@
 #include "tilam/core/pipeline/report.h"
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 
+#include "tilam/core/format.h"
+
 namespace tilam {
-namespace {
-
-std::string compact(double value) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof(buffer), "%g", value);
-  return buffer;
-}
-
-}  // namespace
 
 std::string runVariantName(const PipelineSettings& s) {
   std::string name = toString(s.method);
@@ -24,8 +16,8 @@ std::string runVariantName(const PipelineSettings& s) {
     name += "-paper-terrain";
   }
   if (!s.initial_position_error_m.isZero())
-    name += "-init-" + compact(s.initial_position_error_m.x()) + "-" + compact(s.initial_position_error_m.y()) + "-" +
-            compact(s.initial_position_error_m.z());
+    name += "-init-" + formatCompact(s.initial_position_error_m.x()) + "-" +
+            formatCompact(s.initial_position_error_m.y()) + "-" + formatCompact(s.initial_position_error_m.z());
   return name;
 }
 

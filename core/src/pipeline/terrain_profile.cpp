@@ -13,8 +13,6 @@
 namespace tilam {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / M_PI;
-
 // The pose at distance d (0 <= d <= the path length) along the path, cumulative[i] being the distance of pose i
 // (non-decreasing, cumulative[0] = 0).
 Eigen::Isometry3d poseAtDistance(const Trajectory& trajectory, const std::vector<double>& cumulative, double d) {

@@ -12,6 +12,7 @@
 
 #include "../settings_check.h"
 #include "local_fit.h"
+#include "tilam/core/rotation.h"
 
 namespace tilam {
 namespace {
@@ -22,7 +23,6 @@ using terrain_detail::LocalFitOptions;
 using terrain_detail::LocalFitScratch;
 using terrain_detail::PointBuckets;
 
-constexpr double kRadToDeg = 180.0 / M_PI;
 // Growth of the fit radius per attempt when a node is filled.
 constexpr double kFillRadiusGrowth = 1.5;
 

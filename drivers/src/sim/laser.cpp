@@ -9,11 +9,10 @@
 #include <tbb/parallel_for.h>
 
 #include "noise.h"
+#include "tilam/core/rotation.h"
 
 namespace tilam::sim {
 namespace {
-
-constexpr double kDegToRad = M_PI / 180.0;
 
 int stepCount(double lo, double hi, double step) { return static_cast<int>(std::floor((hi - lo) / step + 1e-9)) + 1; }
 

@@ -6,13 +6,13 @@
 #include <utility>
 
 #include "noise.h"
+#include "tilam/core/rotation.h"
 #include "tilam/drivers/sim/laser.h"
 #include "tilam/drivers/sim/robot_on_terrain.h"
 
 namespace tilam::sim {
 namespace {
 
-constexpr double kDegToRad = M_PI / 180.0;
 constexpr double kTable_m = 0.01;  // grid of the s -> 3D distance table
 constexpr double kSpacingSlack_m = 1e-9;
 

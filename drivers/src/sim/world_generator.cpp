@@ -6,11 +6,10 @@
 #include <string>
 
 #include "noise.h"
+#include "tilam/core/rotation.h"
 
 namespace tilam::sim {
 namespace {
-
-constexpr double kDegToRad = M_PI / 180.0;
 
 Status requireRange(const char* what, double value, double lo, double hi) {
   if (!std::isfinite(value) || value < lo || value > hi)

@@ -16,6 +16,10 @@
 
 namespace tilam {
 
+/// Degrees to radians and back: angle_rad = angle_deg * kDegToRad. The one definition for the whole code.
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
 /// Yaw, pitch, roll in radians in the convention above.
 struct EulerZYX {
   double yaw_rad = 0.0;

@@ -21,6 +21,7 @@
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/progress.h"
 #include "tilam/core/result.h"
+#include "tilam/core/rotation.h"
 
 namespace tilam {
 
@@ -89,10 +90,10 @@ struct RegistrationSettings {
 
   // Optimisation.
   Optimizer optimizer = Optimizer::LevenbergMarquardt;
-  int max_iterations = 50;                ///< per level (GICP needs 3 to 10; point-to-point up to 100+)
-  double translation_tolerance_m = 1e-3;  ///< converged when an update moves less than this ...
-  double rotation_tolerance_rad = 0.1 * 3.14159265358979323846 / 180.0;  ///< ... and turns less than this
-  int num_threads = 0;  ///< threads of the TBB arena created for the call; 0 = all cores
+  int max_iterations = 50;                          ///< per level (GICP needs 3 to 10; point-to-point up to 100+)
+  double translation_tolerance_m = 1e-3;            ///< converged when an update moves less than this ...
+  double rotation_tolerance_rad = 0.1 * kDegToRad;  ///< ... and turns less than this
+  int num_threads = 0;                              ///< threads of the TBB arena created for the call; 0 = all cores
 
   // Quality gate (RegistrationResult::accepted).
   /// Fraction of the reduced source points with a correspondence within max_correspondence_m. The real pairs
