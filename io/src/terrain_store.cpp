@@ -162,7 +162,7 @@ cv::Mat slopeImage(const SurfaceTerrainModel& model) {
         const double slope = model.nodeSlopeDeg(i, j);
         if (std::isnan(slope)) return std::nullopt;
         // Green -> yellow -> red (BGR).
-        const double t = std::clamp(slope / kTerrainSlopeImageMaxDeg, 0.0, 1.0);
+        const double t = std::clamp(slope / kSlopeColorScaleMaxDeg, 0.0, 1.0);
         const auto channel = [](double v) {
           return static_cast<std::uint8_t>(std::lround(255.0 * std::clamp(v, 0.0, 1.0)));
         };
@@ -498,7 +498,7 @@ Status writeTerrainModel(const std::filesystem::path& json_path, const SurfaceTe
                              {"slope",
                               {{"file", images.slope_png.filename().string()},
                                {"encoding", kSlopeEncoding},
-                               {"max_slope_deg", kTerrainSlopeImageMaxDeg}}}};
+                               {"max_slope_deg", kSlopeColorScaleMaxDeg}}}};
   // Images first, the JSON last: the JSON on disk always describes a complete model.
   TILAM_RETURN_IF_ERROR(writeFileAtomically(images.height_png, *height_png));
   TILAM_RETURN_IF_ERROR(writeFileAtomically(images.slope_png, *slope_png));

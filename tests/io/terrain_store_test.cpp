@@ -178,7 +178,8 @@ TEST(TerrainStore, HeightPngDecodesToTheNodeHeights) {
 }
 
 TEST(TerrainStore, SlopePngShowsTheSlopeRamp) {
-  // A 12 deg plane: every covered node is t = 12/30 of the way from green to red: (B, G, R) = (0, 255, 204).
+  // A 12 deg plane: every covered node is t = 12/20 of the way from green to red: (B, G, R) = (0, 204, 255).
+  ASSERT_EQ(kSlopeColorScaleMaxDeg, 20.0) << "the expected colour below is for a 20 deg scale";
   const auto dir = freshDir();
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0.0, 5.0);
@@ -190,6 +191,7 @@ TEST(TerrainStore, SlopePngShowsTheSlopeRamp) {
   const auto model = SurfaceTerrainModel::build(cloud, RobotGeometry{}, SurfaceTerrainSettings{});
   ASSERT_TRUE(model) << model.message();
   ASSERT_TRUE(writeTerrainModel(dir / "plane.json", *model).isOk());
+  EXPECT_EQ(readJson(dir / "plane.json")["images"]["slope"]["max_slope_deg"], kSlopeColorScaleMaxDeg);
   const cv::Mat png = cv::imread((dir / "plane-slope.png").string(), cv::IMREAD_UNCHANGED);
   ASSERT_FALSE(png.empty());
   const SurfaceTerrainGrid& grid = model->grid();
@@ -202,7 +204,7 @@ TEST(TerrainStore, SlopePngShowsTheSlopeRamp) {
       if (grid.state[grid.index(i, j)] == TerrainNodeState::Uncovered) {
         EXPECT_EQ(bgr, cv::Vec3b(0, 0, 0));
       } else {
-        EXPECT_EQ(bgr, cv::Vec3b(0, 255, 204)) << i << ", " << j;
+        EXPECT_EQ(bgr, cv::Vec3b(0, 204, 255)) << i << ", " << j;
       }
     }
   }

@@ -2,23 +2,16 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 
+#include "tilam/core/format.h"
 #include "tilam/core/pipeline/evaluation.h"
+#include "tilam/core/rotation.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
+#include "tilam/io/terrain_store.h"
 
 namespace tilam::widgets {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-constexpr double kSlopeRangeDeg = 20.0;  // slope colours span 0..20 deg in every terrain view (comparable)
-
-std::string format(const char* fmt, double a, double b = 0.0, double c = 0.0, double d = 0.0) {
-  char buffer[256];
-  std::snprintf(buffer, sizeof(buffer), fmt, a, b, c, d);
-  return buffer;
-}
 
 std::string methodName(LocalizationMethod method) {
   switch (method) {
@@ -187,8 +180,8 @@ Scene scanScene(const PointCloud& scan_W, int scan_index, ColorMode mode, const 
     if (truth.size() == scan_W.size()) {
       const GroundScore score = scoreGround(scan_W.label, truth);
       if (score.scored > 0)
-        scene.notes.push_back(
-            format("against the true classes: precision %.3f, recall %.3f", score.precision, score.recall));
+        scene.notes.push_back("against the true classes: precision " + formatFixed(score.precision, 3) + ", recall " +
+                              formatFixed(score.recall, 3));
     }
   }
   scene.clouds.push_back(std::move(layer));
@@ -202,18 +195,18 @@ Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, 
   surface.legend = "terrain model";
   surface.value_title = "slope (deg)";
   surface.value_min = 0.0;
-  surface.value_max = kSlopeRangeDeg;
+  surface.value_max = kSlopeColorScaleMaxDeg;  // as the exported slope image
   double max_slope = 0.0;
   for (double v : surface.values) max_slope = std::max(max_slope, v);
   scene.title = "Terrain model of scan " + std::to_string(snapshot.scan_index) + " (" +
                 std::string(snapshot.surface ? "surface" : "paper") + " model)";
   if (snapshot.surface) {
     const SurfaceTerrainGrid& grid = snapshot.surface->grid();
-    scene.notes.push_back(format("%.0f x %.0f nodes of %.2f m, ", grid.nx, grid.ny, grid.cell_size_m) +
-                          format("steepest %.1f deg", max_slope));
+    scene.notes.push_back(std::to_string(grid.nx) + " x " + std::to_string(grid.ny) + " nodes of " +
+                          formatFixed(grid.cell_size_m, 2) + " m, steepest " + formatFixed(max_slope, 1) + " deg");
   } else {
     scene.notes.push_back(std::to_string(snapshot.paper->triangles().size()) + " triangles along the planned path, " +
-                          format("steepest %.1f deg", max_slope));
+                          "steepest " + formatFixed(max_slope, 1) + " deg");
   }
   scene.surfaces.push_back(std::move(surface));
   if (!ground_W.empty()) {
@@ -252,9 +245,9 @@ Scene trajectoryScene(const Session& session, const MethodRuns& runs) {
     if (!session.markers.empty()) {
       const MarkerErrors e = markerErrors(run->trajectory, session.markers);
       if (e.num_scored > 0) {
-        legend += format(": mean marker error %.3f m", e.d.mean_m);
-        scene.notes.push_back(methodName(method) + format(": mean %.3f m, max %.3f m at %.0f markers", e.d.mean_m,
-                                                          e.d.max_abs_m, static_cast<double>(e.num_scored)));
+        legend += ": mean marker error " + formatFixed(e.d.mean_m, 3) + " m";
+        scene.notes.push_back(methodName(method) + ": mean " + formatFixed(e.d.mean_m, 3) + " m, max " +
+                              formatFixed(e.d.max_abs_m, 3) + " m at " + std::to_string(e.num_scored) + " markers");
       }
     }
     scene.polylines.push_back(trajectoryLayer(method, run->trajectory, legend));
@@ -313,10 +306,12 @@ std::vector<Scene> mergeScenes(const MergeProposal& proposal) {
   Scene after = side(proposal.source_after_W, "After ICP");
   after.notes.push_back(std::string(r.converged ? "converged" : "not converged") + ", " + std::to_string(r.iterations) +
                         " iterations");
-  after.notes.push_back(format("RMS %.3f m, inliers %.1f %%", r.rms_m, 100.0 * r.inlier_ratio));
+  after.notes.push_back("RMS " + formatFixed(r.rms_m, 3) + " m, inliers " + formatFixed(100.0 * r.inlier_ratio, 1) +
+                        " %");
   const Eigen::Isometry3d delta = proposal.T_W_B_before.inverse() * proposal.T_W_B_after;
   const double angle_deg = Eigen::AngleAxisd(delta.rotation()).angle() * kRadToDeg;
-  after.notes.push_back(format("correction %.3f m, %.2f deg", delta.translation().norm(), angle_deg));
+  after.notes.push_back("correction " + formatFixed(delta.translation().norm(), 3) + " m, " +
+                        formatFixed(angle_deg, 2) + " deg");
   after.notes.push_back(r.accepted ? "quality gate: accepted" : "quality gate: rejected (" + r.rejection_reason + ")");
   before.show_legend = false;
   return {std::move(before), std::move(after)};

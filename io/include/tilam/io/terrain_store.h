@@ -40,8 +40,10 @@ struct TerrainImagePaths {
 };
 TerrainImagePaths terrainImagePaths(const std::filesystem::path& json_path);
 
-/// Steepest slope of the colour ramp of the slope image; steeper nodes are red too.
-constexpr double kTerrainSlopeImageMaxDeg = 30.0;
+/// The top of the slope colour scale, degrees, in the slope image (red here and steeper) and in the inspector's
+/// terrain view, so that both show a slope in the same place of their ramps. 20 deg spreads the slopes a
+/// ground robot drives (the simulated worlds stay under 15 deg by construction) over the whole ramp.
+constexpr double kSlopeColorScaleMaxDeg = 20.0;
 
 /// Writes a surface model: the JSON at json_path and the two images of terrainImagePaths(json_path).
 [[nodiscard]] Status writeTerrainModel(const std::filesystem::path& json_path, const SurfaceTerrainModel& model);
