@@ -380,7 +380,10 @@ TEST(Ekf, RegistrationCovarianceMapsThroughTheLaserMount) {
   }
   const Matrix6d expected = J * r.information.inverse() * J.transpose();
   EXPECT_LT((*cov - expected).norm(), 1e-6 * expected.norm());
-  r.num_inliers = 5;
+  // The registration's own minimum is the least that leaves final_cost / (n - 6) a residual degree of freedom.
+  r.num_inliers = kMinRegistrationInliers;
+  EXPECT_TRUE(stateCovarianceFromRegistration(r, T_B_L));
+  r.num_inliers = kMinRegistrationInliers - 1;
   EXPECT_FALSE(stateCovarianceFromRegistration(r, T_B_L));
 }
 

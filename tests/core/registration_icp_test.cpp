@@ -176,6 +176,30 @@ TEST(Registration, RunOutOfIterationsIsRejectedAsNotConverged) {
   EXPECT_NE(r->rejection_reason.find("not converged"), std::string::npos) << r->rejection_reason;
 }
 
+// Seven corners of a cube matched to themselves: an exact fit at the identity, every point an inlier. With one
+// corner fewer than kMinRegistrationInliers the gate refuses the fit, which leaves the covariance scale
+// final_cost / (num_inliers - 6) no residual degree of freedom; with kMinRegistrationInliers it accepts.
+TEST(Registration, FewerInliersThanTheMinimumAreRejected) {
+  ASSERT_EQ(kMinRegistrationInliers, 7u) << "the fixture below has seven points";
+  PointCloud target;
+  for (int k = 0; k < 7; ++k) target.points.emplace_back(k & 1 ? 1.0 : -1.0, k & 2 ? 1.0 : -1.0, k & 4 ? 1.0 : -1.0);
+  RegistrationSettings s;
+  s.metric = RegistrationMetric::PointToPoint;
+  s.voxel_size_m = 0.0;
+  s.coarse_voxel_size_m = 0.0;
+  for (std::size_t n : {kMinRegistrationInliers - 1, kMinRegistrationInliers}) {
+    PointCloud source;
+    source.points.assign(target.points.begin(), target.points.begin() + static_cast<std::ptrdiff_t>(n));
+    const auto r = registerClouds(target, source, Eigen::Isometry3d::Identity(), s);
+    ASSERT_TRUE(r) << r.message();
+    EXPECT_EQ(r->num_inliers, n);
+    EXPECT_EQ(r->accepted, n >= kMinRegistrationInliers) << n << " inliers: " << r->rejection_reason;
+    if (n < kMinRegistrationInliers) {
+      EXPECT_NE(r->rejection_reason.find("only 6 correspondence(s)"), std::string::npos) << r->rejection_reason;
+    }
+  }
+}
+
 // A corridor (floor and two parallel walls, long in x): nothing fixes the translation along x.
 TEST(Registration, CorridorIsRejectedAsDegenerate) {
   std::mt19937 rng(13);

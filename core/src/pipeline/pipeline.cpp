@@ -111,7 +111,7 @@ const TerrainModel& TerrainSnapshot::model() const {
 }
 
 std::optional<Matrix6d> stateCovarianceFromRegistration(const RegistrationResult& r, const Eigen::Isometry3d& T_B_L) {
-  if (r.num_inliers < 7) return std::nullopt;
+  if (r.num_inliers < kMinRegistrationInliers) return std::nullopt;
   const Eigen::FullPivLU<Matrix6d> lu(r.information);
   if (!lu.isInvertible()) return std::nullopt;
   const double scale = r.final_cost / static_cast<double>(r.num_inliers - 6);

@@ -66,8 +66,6 @@ constexpr double kFlatEigenRatio = 1e-10;
 // its minimum for the current correspondences.
 constexpr double kInitialLambda = 1e-4;
 constexpr int kMaxDampingTries = 8;
-// Fewer correspondences than this cannot constrain six degrees of freedom robustly.
-constexpr std::size_t kMinCorrespondences = 6;
 
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -425,7 +423,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
                               static_cast<double>(num_levels);
       if (!reportProgress(progress, std::min(fraction, 1.0), "registration")) return Error("registration: cancelled");
       outcome.final = solver.linearize(T);
-      if (outcome.final.inliers < kMinCorrespondences) break;
+      if (outcome.final.inliers < kMinRegistrationInliers) break;
       if (last_step_small) {
         outcome.converged = true;
         break;
@@ -472,7 +470,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
           delta.head<3>().norm() < s.rotation_tolerance_rad && delta.tail<3>().norm() < s.translation_tolerance_m;
     }
     result.iterations += outcome.iterations;
-    if (outcome.final.inliers < kMinCorrespondences || outcome.numerical_failure) break;
+    if (outcome.final.inliers < kMinRegistrationInliers || outcome.numerical_failure) break;
   }
 
   const Accumulator& acc = outcome.final;
@@ -493,7 +491,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
   std::vector<std::string> reasons;
   std::ostringstream msg;
   if (outcome.numerical_failure) reasons.emplace_back("the normal equations could not be solved");
-  if (acc.inliers < kMinCorrespondences) {
+  if (acc.inliers < kMinRegistrationInliers) {
     msg.str("");
     msg << "only " << acc.inliers << " correspondence(s) within max_correspondence_m";
     reasons.push_back(msg.str());

@@ -154,7 +154,7 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
 /// The covariance, in EKF state coordinates of T_W_B (x y z yaw pitch roll), of a registration of a scan in the
 /// laser frame L against a map in W: the registration's covariance (final_cost / (num_inliers - 6)) *
 /// information^-1 in its right-perturbation tangent, mapped through T_W_B = T_W_L T_B_L^-1. Empty when the
-/// information is singular or there are fewer than 7 inliers.
+/// information is singular or there are fewer than kMinRegistrationInliers inliers.
 std::optional<Matrix6d> stateCovarianceFromRegistration(const RegistrationResult& registration,
                                                         const Eigen::Isometry3d& T_B_L);
 

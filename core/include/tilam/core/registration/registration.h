@@ -62,6 +62,12 @@ const char* toString(Optimizer optimizer);        ///< "gn", "lm"
 [[nodiscard]] Status fromString(std::string_view text, NeighborSearch& out);
 [[nodiscard]] Status fromString(std::string_view text, Optimizer& out);
 
+/// The fewest inliers (correspondences within max_correspondence_m at the final transform) a registration must
+/// keep to be accepted. Six unknowns need a seventh correspondence to leave one residual degree of freedom:
+/// without it final_cost / (num_inliers - 6), the scale of the covariance (RegistrationResult::information),
+/// is undefined, and the pipeline could not weigh the result (stateCovarianceFromRegistration).
+constexpr std::size_t kMinRegistrationInliers = 7;
+
 /// Every knob of registerClouds. The defaults are what `tilam merge` uses. They were chosen on the real pairs in
 /// ../shared/data (koide3 outdoor LiDAR, 69k points; libpointmatcher car scans, 25k points, 14 deg apart): both
 /// land within 1 cm and 0.11 deg of their references from the identity, in about 17 ms (koide3, 2 cores).
