@@ -84,22 +84,4 @@ std::optional<Eigen::Isometry3d> groundTruthScanPose(const Session& session, std
   return interpolatePose(session.ground_truth, session.manifest.scans.at(index).t_s);
 }
 
-PointCloud groundTruthMap(const Session& session) {
-  PointCloud map;
-  for (std::size_t i = 0; i < session.scans.size() && i < session.manifest.scans.size(); ++i) {
-    const auto T_W_B = groundTruthScanPose(session, i);
-    if (!T_W_B) continue;
-    const Eigen::Isometry3d T_W_L = *T_W_B * session.manifest.robot.T_B_L;
-    const PointCloud& cloud = session.scans[i].cloud_L;
-    for (std::size_t k = 0; k < cloud.size(); ++k) {
-      map.points.push_back(T_W_L * cloud.points[k]);
-      if (cloud.hasIntensity()) map.intensity.push_back(cloud.intensity[k]);
-      map.line.push_back(static_cast<std::int32_t>(i));
-      map.label.push_back(cloud.hasLabel() ? cloud.label[k] : PointLabel::Unknown);
-    }
-  }
-  if (map.intensity.size() != map.points.size()) map.intensity.clear();
-  return map;
-}
-
 }  // namespace tilam

@@ -161,6 +161,22 @@ TEST(SimConfig, ValidateNamesTheBadField) {
   EXPECT_NE(session.message().find("slip_fraction"), std::string::npos);
 }
 
+// The driven path stays a regular curve: the tracking error times the plan's largest curvature (closed form
+// |turn| 2 pi / length of PlannedPath) must stay under 1/2. A short, sharp arch makes that the binding limit.
+TEST(SimConfig, TrackingErrorIsBoundedByThePathCurvature) {
+  SimulatorConfig config;
+  config.path_length_m = 1.0;
+  config.path_turn_deg = 80.0;
+  config.waypoint_spacing_m = 0.05;
+  const double max_curvature = 80.0 * M_PI / 180.0 * 2.0 * M_PI / 1.0;
+  config.path_tracking_error_m = 0.99 * 0.5 / max_curvature;
+  EXPECT_TRUE(config.validate()) << config.validate().message();
+  config.path_tracking_error_m = 1.01 * 0.5 / max_curvature;
+  const Status status = config.validate();
+  ASSERT_FALSE(status);
+  EXPECT_NE(status.message().find("path_tracking_error_m"), std::string::npos) << status.message();
+}
+
 TEST(SimDeterminism, SameConfigGivesIdenticalSessionsOnAnyNumberOfThreads) {
   const SimulatorConfig config = quickConfig();
   const Result<Session> a = simulate(config);

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <optional>
@@ -38,6 +39,20 @@ std::optional<SurfaceClass> insideSolid(const World& world, const Eigen::Vector3
     if ((local.cwiseAbs() - wall->half_size_m).maxCoeff() <= 0.0) return SurfaceClass::Wall;
   }
   return std::nullopt;
+}
+
+TEST(SimPath, CurvatureIsTheHeadingDerivativeAndMaxCurvatureItsLargestValue) {
+  const PlannedPath path(15.0, 0.3, -25.0 * M_PI / 180.0);
+  double largest = 0.0;
+  for (int k = 0; k <= 15000; ++k) {
+    const double s = 0.001 * k;
+    largest = std::max(largest, std::abs(path.curvature(s)));
+    if (k == 0 || k == 15000) continue;
+    const double h = 1e-5;
+    EXPECT_NEAR(path.curvature(s), (path.heading(s + h) - path.heading(s - h)) / (2.0 * h), 1e-7) << s;
+  }
+  EXPECT_LE(largest, path.maxCurvature() * (1.0 + 1e-12));
+  EXPECT_NEAR(largest, path.maxCurvature(), 1e-9);
 }
 
 TEST(SimTerrain, GradientsMatchFiniteDifferences) {

@@ -43,7 +43,6 @@ struct PreparedCloud {
   double coarse_voxel_size_m = 0.0;
   int num_neighbors = 0;
   double plane_epsilon = 0.0;
-  double preprocess_s = 0.0;
 };
 
 }  // namespace detail
@@ -140,7 +139,6 @@ Status checkShape(const std::vector<Eigen::Vector3d>& points, bool need_3d) {
 
 Result<std::shared_ptr<const PreparedCloud>> prepareCloud(const PointCloud& cloud, const RegistrationSettings& s,
                                                           Role role) {
-  const auto t0 = Clock::now();
   const std::string name = role == Role::Target ? "target" : "source";
   if (Status st = cloud.validate(); !st) return st.error().withContext(name);
   if (cloud.empty()) return Error(name + ": the cloud is empty");
@@ -187,7 +185,6 @@ Result<std::shared_ptr<const PreparedCloud>> prepareCloud(const PointCloud& clou
       level.covariances = std::move(g.covariances);
     }
   }
-  prepared->preprocess_s = secondsSince(t0);
   return std::shared_ptr<const PreparedCloud>(std::move(prepared));
 }
 
@@ -564,8 +561,6 @@ Result<RegistrationTarget> RegistrationTarget::prepare(const PointCloud& target,
 }
 
 std::size_t RegistrationTarget::numPoints() const { return impl_ ? impl_->levels.back().points.size() : 0; }
-
-double RegistrationTarget::preprocessSeconds() const { return impl_ ? impl_->preprocess_s : 0.0; }
 
 Result<RegistrationResult> registerClouds(const PointCloud& target, const PointCloud& source,
                                           const Eigen::Isometry3d& T_target_source_init,

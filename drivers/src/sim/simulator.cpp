@@ -126,7 +126,7 @@ Status SimulatorConfig::validate() const {
   TILAM_RETURN_IF_ERROR(requireRange("laser_intensity_noise", laser_intensity_noise, 0.0, 255.0));
   TILAM_RETURN_IF_ERROR(requirePositive("slip_correlation_time_s", slip_correlation_time_s, 1e6));
   // The driven path must stay a regular curve: |d kappa| < 1/2 and |d'| < 1/2.
-  const double max_curvature = std::abs(path_turn_deg * kDegToRad) * 2.0 * M_PI / path_length_m;
+  const double max_curvature = PlannedPath(path_length_m, 0.0, path_turn_deg * kDegToRad).maxCurvature();
   const double max_deviation_slope =
       path_tracking_error_m * (M_PI / path_length_m + 2.0 * M_PI / path_tracking_wavelength_m);
   if (path_tracking_error_m * max_curvature >= 0.5 || max_deviation_slope >= 0.5)

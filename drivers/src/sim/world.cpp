@@ -207,11 +207,6 @@ Eigen::Vector2d Terrain::gradient(double x_m, double y_m) const {
   return smoothGradient(x_m, y_m) + grassGradient(x_m, y_m);
 }
 
-Eigen::Vector3d Terrain::smoothNormal(double x_m, double y_m) const {
-  const Eigen::Vector2d g = smoothGradient(x_m, y_m);
-  return Eigen::Vector3d(-g.x(), -g.y(), 1.0).normalized();
-}
-
 // ---------------------------------------------------------------------------------------------------------
 // World
 

@@ -117,8 +117,4 @@ struct Session {
 /// no ground truth covering that time. Throws std::out_of_range for a bad index.
 std::optional<Eigen::Isometry3d> groundTruthScanPose(const Session& session, std::size_t index);
 
-/// All scans placed in the world frame at their ground-truth poses (T_W_B * T_B_L), attributes kept, `line`
-/// replaced by the scan index. Scans without a ground-truth pose are left out.
-PointCloud groundTruthMap(const Session& session);
-
 }  // namespace tilam

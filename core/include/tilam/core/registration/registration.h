@@ -174,8 +174,7 @@ class RegistrationTarget {
   /// Error. Errors as for registerClouds.
   static Result<RegistrationTarget> prepare(const PointCloud& target, const RegistrationSettings& settings);
 
-  std::size_t numPoints() const;     ///< after reduction (fine level)
-  double preprocessSeconds() const;  ///< the time prepare() took
+  std::size_t numPoints() const;  ///< after reduction (fine level)
 
  private:
   explicit RegistrationTarget(std::shared_ptr<const detail::PreparedCloud> impl) : impl_(std::move(impl)) {}

@@ -67,8 +67,6 @@ class Terrain {
   double height(double x_m, double y_m) const;
   /// Gradient of h.
   Eigen::Vector2d gradient(double x_m, double y_m) const;
-  /// Unit upward normal of the smooth surface h_s.
-  Eigen::Vector3d smoothNormal(double x_m, double y_m) const;
 
   /// An upper bound of |smoothGradient| over the whole plane (Lipschitz constant of h_s).
   double smoothSlopeBound() const noexcept { return smooth_slope_bound_; }
