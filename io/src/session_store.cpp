@@ -44,30 +44,20 @@ Status readContents(const fs::path& dir, const SessionManifest& manifest, const 
     if (!scan) return scan.error();
     on_scan(i, std::move(scan).value());
   }
-  if (manifest.has_imu) {
-    if (!step("reading imu.csv")) return kCancelled;
-    auto imu = readImuCsv(logPath(dir, kImuLogFileName));
-    if (!imu) return imu.error();
-    logs.imu = std::move(imu).value();
-  }
-  if (manifest.has_odometry) {
-    if (!step("reading odom.csv")) return kCancelled;
-    auto odometry = readOdometryCsv(logPath(dir, kOdometryLogFileName));
-    if (!odometry) return odometry.error();
-    logs.odometry = std::move(odometry).value();
-  }
-  if (manifest.has_ground_truth) {
-    if (!step("reading ground_truth.csv")) return kCancelled;
-    auto ground_truth = readGroundTruthCsv(logPath(dir, kGroundTruthFileName));
-    if (!ground_truth) return ground_truth.error();
-    logs.ground_truth = std::move(ground_truth).value();
-  }
-  if (manifest.has_markers) {
-    if (!step("reading markers.csv")) return kCancelled;
-    auto markers = readMarkersCsv(logPath(dir, kMarkersFileName));
-    if (!markers) return markers.error();
-    logs.markers = std::move(markers).value();
-  }
+  // A listed log: progress, then the log read into its field of `logs`.
+  const auto readLog = [&](bool listed, std::string_view file, const auto& read, auto& out) -> Status {
+    if (!listed) return Status::ok();
+    if (!step("reading " + std::string(file))) return kCancelled;
+    auto log = read(logPath(dir, file));
+    if (!log) return log.error();
+    out = std::move(log).value();
+    return Status::ok();
+  };
+  TILAM_RETURN_IF_ERROR(readLog(manifest.has_imu, kImuLogFileName, readImuCsv, logs.imu));
+  TILAM_RETURN_IF_ERROR(readLog(manifest.has_odometry, kOdometryLogFileName, readOdometryCsv, logs.odometry));
+  TILAM_RETURN_IF_ERROR(
+      readLog(manifest.has_ground_truth, kGroundTruthFileName, readGroundTruthCsv, logs.ground_truth));
+  TILAM_RETURN_IF_ERROR(readLog(manifest.has_markers, kMarkersFileName, readMarkersCsv, logs.markers));
   // The work is complete: a "stop" answer to the final report changes nothing.
   (void)reportProgress(progress, 1.0, "done");
   return Status::ok();
