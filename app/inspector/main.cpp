@@ -2,20 +2,23 @@
 //   tilam-inspector [PATH]                                         opens the window (on PATH if given)
 //   tilam-inspector PATH --view V [--scan N] [--method M] --screenshot OUT.png [--size WxH]
 //                                                                  renders one view to PNG and exits
-#include <cstdio>
 #include <cstdlib>
 #include <iostream>
 #include <regex>
 #include <string>
+#include <string_view>
 
 #include <QVTKOpenGLNativeWidget.h>
 #include <CLI/CLI.hpp>
 #include <QApplication>
+#include <QBuffer>
+#include <QByteArray>
 #include <QEventLoop>
 #include <QSurfaceFormat>
 
 #include "inspector/render_bench.h"
 #include "tilam/app/version.h"
+#include "tilam/io/atomic_file.h"
 #include "tilam/widgets/main_window.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/scenes.h"
@@ -69,11 +72,14 @@ int grabWindow(MainWindow& window, const std::string& path, const std::string& p
   loop.exec();
   if (!window.lastError().isEmpty()) return fail(window.lastError().toStdString());
   QApplication::processEvents();
-  const QString temp = QString::fromStdString(png + ".tmp");
-  if (!window.grab().save(temp, "PNG") || std::rename(temp.toStdString().c_str(), png.c_str()) != 0) {
-    std::remove(temp.toStdString().c_str());
-    return fail(png + ": cannot write the window screenshot");
-  }
+  // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
+  QByteArray bytes;
+  QBuffer buffer(&bytes);
+  if (!buffer.open(QIODevice::WriteOnly) || !window.grab().save(&buffer, "PNG"))
+    return fail(png + ": cannot encode the window screenshot as PNG");
+  if (Status s = writeFileAtomically(png, std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size())));
+      !s)
+    return fail(s.message());
   std::cout << "wrote " << png << " (the main window on " << path << ")\n";
   return 0;
 }

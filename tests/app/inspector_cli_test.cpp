@@ -12,6 +12,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <QImage>
@@ -107,6 +108,16 @@ const QRect kBandRight(kBandWidth / 2, kCaptionRows, kBandWidth / 2, kBand.heigh
 
 QImage readPng(const fs::path& png) { return QImage(QString::fromStdString(png.string())); }
 
+// The files in `dir` named like the temp file of an atomic write (".<stem>.tmp-XXXXXX.<ext>", atomic_file.h):
+// empty after every write, finished or failed.
+std::vector<std::string> tempFiles(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().find(".tmp") != std::string::npos)
+      names.push_back(entry.path().filename().string());
+  return names;
+}
+
 // A rendering test needs a display; without one it fails rather than skips, so that a suite run outside
 // xvfb-run cannot pass by rendering nothing.
 class InspectorDisplay : public ::testing::Test {
@@ -169,7 +180,7 @@ TEST_P(EveryView, RendersAPngOfTheRequestedSizeWithContent) {
   EXPECT_EQ(image.width(), kWidth);
   EXPECT_EQ(image.height(), kHeight);
   EXPECT_GE(countPixels(image, isContent), minContentPixels(image.rect())) << png << " is (nearly) blank";
-  EXPECT_FALSE(fs::exists(png.string() + ".tmp"));
+  EXPECT_EQ(tempFiles(png.parent_path()), std::vector<std::string>{});
 }
 
 INSTANTIATE_TEST_SUITE_P(Views, EveryView, ::testing::ValuesIn(kViews),
@@ -275,7 +286,25 @@ TEST_F(InspectorCloud, FailedRunLeavesAnExistingScreenshotByteIdentical) {
   const CommandRun r = render(truncatedCopy(), "map", png);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(slurp(png), before);
-  EXPECT_FALSE(fs::exists(png.string() + ".tmp"));
+  EXPECT_EQ(tempFiles(dir_), std::vector<std::string>{});
+}
+
+TEST_F(InspectorCloud, WindowScreenshotIsAWholePngAndLeavesNoTempFile) {
+  const fs::path png = dir_ / "window.png";
+  const CommandRun r = inspector(quoted(cloud_) + " --window-screenshot " + quoted(png));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const QImage image = readPng(png);
+  ASSERT_FALSE(image.isNull()) << png << " is not a readable PNG";
+  EXPECT_GE(countPixels(image, isContent), minContentPixels(image.rect())) << png << " is (nearly) blank";
+  EXPECT_EQ(tempFiles(dir_), std::vector<std::string>{});
+}
+
+TEST_F(InspectorCloud, WindowScreenshotIntoAMissingDirectoryExitsOneNamingThePath) {
+  const fs::path png = dir_ / "no-such-dir" / "window.png";
+  const CommandRun r = inspector(quoted(cloud_) + " --window-screenshot " + quoted(png));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(errorLine(r.err), png.string())) << r.err;
+  EXPECT_FALSE(fs::exists(png.parent_path()));
 }
 
 TEST_F(InspectorCloud, ScreenshotIntoAMissingDirectoryExitsOneNamingThePath) {

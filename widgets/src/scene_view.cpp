@@ -39,8 +39,9 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <system_error>
+#include <string_view>
 
+#include "tilam/io/atomic_file.h"
 #include "tilam/widgets/cloud_colors.h"
 
 namespace tilam::widgets {
@@ -745,31 +746,22 @@ bool SceneView::showsDecimatedCopy() const { return impl_->lod_on; }
 
 Status SceneView::saveScreenshot(const std::filesystem::path& png) {
   setInteractiveLod(false);  // screenshots are full resolution
-  std::error_code ec;
-  const std::filesystem::path parent = png.parent_path().empty() ? "." : png.parent_path();
-  if (!std::filesystem::is_directory(parent, ec))
-    return Error(png.string() + ": cannot write the screenshot: directory " + parent.string() + " does not exist");
   impl_->window->Render();
   vtkNew<vtkWindowToImageFilter> grab;
   grab->SetInput(impl_->window);
   grab->SetInputBufferTypeToRGB();
   grab->ReadFrontBufferOff();
   grab->Update();
-  const std::filesystem::path temp = png.string() + ".tmp";
+  // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
   vtkNew<vtkPNGWriter> writer;
-  writer->SetFileName(temp.c_str());
+  writer->WriteToMemoryOn();
   writer->SetInputConnection(grab->GetOutputPort());
   writer->Write();
-  if (writer->GetErrorCode() != 0 || !std::filesystem::exists(temp, ec)) {
-    std::filesystem::remove(temp, ec);
-    return Error(png.string() + ": cannot write the screenshot");
-  }
-  std::filesystem::rename(temp, png, ec);
-  if (ec) {
-    std::filesystem::remove(temp, ec);
-    return Error(png.string() + ": cannot write the screenshot: " + ec.message());
-  }
-  return Status::ok();
+  vtkUnsignedCharArray* bytes = writer->GetResult();
+  if (writer->GetErrorCode() != 0 || bytes == nullptr || bytes->GetNumberOfValues() == 0)
+    return Error(png.string() + ": cannot encode the screenshot as PNG");
+  return writeFileAtomically(png, std::string_view(reinterpret_cast<const char*>(bytes->GetPointer(0)),
+                                                   static_cast<std::size_t>(bytes->GetNumberOfValues())));
 }
 
 Status renderScenesToPng(std::vector<Scene> scenes, int width, int height, const std::filesystem::path& png) {
