@@ -39,12 +39,6 @@ void appendDouble(std::string& out, double value) {
   out.append(buffer, ec == std::errc() ? ptr : buffer);
 }
 
-void appendInt(std::string& out, std::int64_t value) {
-  char buffer[32];
-  const auto [ptr, ec] = std::to_chars(buffer, buffer + sizeof(buffer), value);
-  out.append(buffer, ec == std::errc() ? ptr : buffer);
-}
-
 std::string quoted(std::string_view text, std::size_t max_chars) {
   std::string out = "'";
   for (std::size_t i = 0; i < text.size() && i < max_chars; ++i) {

@@ -21,8 +21,6 @@ std::optional<std::uint64_t> parseUint64(std::string_view text);
 
 /// Appends the shortest decimal text that reads back as exactly `value` (std::to_chars).
 void appendDouble(std::string& out, double value);
-/// Appends an integer in decimal.
-void appendInt(std::string& out, std::int64_t value);
 
 /// `text` made printable for an error message: quoted, control and non-ASCII bytes as '?', at most
 /// `max_chars` characters (then "...").
