@@ -152,6 +152,16 @@ const QRect kGeometry(kColorBarColumns, kCaptionRows, kBandWidth - kColorBarColu
 
 QImage readPng(const fs::path& png) { return QImage(QString::fromStdString(png.string())); }
 
+// The files in `dir` named like the temp file of an atomic write (".<stem>.tmp-XXXXXX.<ext>", atomic_file.h):
+// empty after every write, finished or failed.
+std::vector<std::string> tempFiles(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir))
+    if (entry.path().filename().string().find(".tmp") != std::string::npos)
+      names.push_back(entry.path().filename().string());
+  return names;
+}
+
 // A rendering test needs a display; without one it fails rather than skips, so that a suite run outside
 // xvfb-run cannot pass by rendering nothing.
 class InspectorDisplay : public ::testing::Test {
@@ -245,7 +255,7 @@ TEST_P(EveryView, RendersAPngOfTheRequestedSizeInTheViewsColours) {
   for (const ViewColour& colour : GetParam().colours)
     EXPECT_GE(countPixels(image, colour.test, kGeometry), colour.min_pixels)
         << png << ": too little of " << colour.what << " where the geometry is";
-  EXPECT_FALSE(fs::exists(png.string() + ".tmp"));
+  EXPECT_EQ(tempFiles(png.parent_path()), std::vector<std::string>{});
 }
 
 INSTANTIATE_TEST_SUITE_P(Views, EveryView, ::testing::ValuesIn(kViewColours),
@@ -356,7 +366,27 @@ TEST_F(InspectorCloud, FailedRunLeavesAnExistingScreenshotByteIdentical) {
   const CommandRun r = render(truncatedCopy(), "map", png);
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(slurp(png), before);
-  EXPECT_FALSE(fs::exists(png.string() + ".tmp"));
+  EXPECT_EQ(tempFiles(dir_), std::vector<std::string>{});
+}
+
+TEST_F(InspectorCloud, WindowScreenshotIsAWholePngAndLeavesNoTempFile) {
+  const fs::path png = dir_ / "window.png";
+  const CommandRun r = inspector(quoted(cloud_) + " --window-screenshot " + quoted(png));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  const QImage image = readPng(png);
+  ASSERT_FALSE(image.isNull()) << png << " is not a readable PNG";
+  // The window's 3D view draws the cloud in one of the point colours (by class or by height), not just chrome.
+  const auto isPointColour = [](QRgb p) { return isGroundGreen(p) || isNonGroundRed(p) || isViridis(p); };
+  EXPECT_GE(countPixels(image, isPointColour), minContentPixels(image.rect())) << png << " shows no points";
+  EXPECT_EQ(tempFiles(dir_), std::vector<std::string>{});
+}
+
+TEST_F(InspectorCloud, WindowScreenshotIntoAMissingDirectoryExitsOneNamingThePath) {
+  const fs::path png = dir_ / "no-such-dir" / "window.png";
+  const CommandRun r = inspector(quoted(cloud_) + " --window-screenshot " + quoted(png));
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_TRUE(contains(errorLine(r.err), png.string())) << r.err;
+  EXPECT_FALSE(fs::exists(png.parent_path()));
 }
 
 TEST_F(InspectorCloud, ScreenshotIntoAMissingDirectoryExitsOneNamingThePath) {

@@ -43,7 +43,6 @@ struct PreparedCloud {
   double coarse_voxel_size_m = 0.0;
   int num_neighbors = 0;
   double plane_epsilon = 0.0;
-  double preprocess_s = 0.0;
 };
 
 }  // namespace detail
@@ -66,8 +65,6 @@ constexpr double kFlatEigenRatio = 1e-10;
 // its minimum for the current correspondences.
 constexpr double kInitialLambda = 1e-4;
 constexpr int kMaxDampingTries = 8;
-// Fewer correspondences than this cannot constrain six degrees of freedom robustly.
-constexpr std::size_t kMinCorrespondences = 6;
 
 double secondsSince(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -142,7 +139,6 @@ Status checkShape(const std::vector<Eigen::Vector3d>& points, bool need_3d) {
 
 Result<std::shared_ptr<const PreparedCloud>> prepareCloud(const PointCloud& cloud, const RegistrationSettings& s,
                                                           Role role) {
-  const auto t0 = Clock::now();
   const std::string name = role == Role::Target ? "target" : "source";
   if (Status st = cloud.validate(); !st) return st.error().withContext(name);
   if (cloud.empty()) return Error(name + ": the cloud is empty");
@@ -189,7 +185,6 @@ Result<std::shared_ptr<const PreparedCloud>> prepareCloud(const PointCloud& clou
       level.covariances = std::move(g.covariances);
     }
   }
-  prepared->preprocess_s = secondsSince(t0);
   return std::shared_ptr<const PreparedCloud>(std::move(prepared));
 }
 
@@ -425,7 +420,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
                               static_cast<double>(num_levels);
       if (!reportProgress(progress, std::min(fraction, 1.0), "registration")) return Error("registration: cancelled");
       outcome.final = solver.linearize(T);
-      if (outcome.final.inliers < kMinCorrespondences) break;
+      if (outcome.final.inliers < kMinRegistrationInliers) break;
       if (last_step_small) {
         outcome.converged = true;
         break;
@@ -472,7 +467,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
           delta.head<3>().norm() < s.rotation_tolerance_rad && delta.tail<3>().norm() < s.translation_tolerance_m;
     }
     result.iterations += outcome.iterations;
-    if (outcome.final.inliers < kMinCorrespondences || outcome.numerical_failure) break;
+    if (outcome.final.inliers < kMinRegistrationInliers || outcome.numerical_failure) break;
   }
 
   const Accumulator& acc = outcome.final;
@@ -493,7 +488,7 @@ Result<RegistrationResult> solve(const PreparedCloud& target, const PreparedClou
   std::vector<std::string> reasons;
   std::ostringstream msg;
   if (outcome.numerical_failure) reasons.emplace_back("the normal equations could not be solved");
-  if (acc.inliers < kMinCorrespondences) {
+  if (acc.inliers < kMinRegistrationInliers) {
     msg.str("");
     msg << "only " << acc.inliers << " correspondence(s) within max_correspondence_m";
     reasons.push_back(msg.str());
@@ -566,8 +561,6 @@ Result<RegistrationTarget> RegistrationTarget::prepare(const PointCloud& target,
 }
 
 std::size_t RegistrationTarget::numPoints() const { return impl_ ? impl_->levels.back().points.size() : 0; }
-
-double RegistrationTarget::preprocessSeconds() const { return impl_ ? impl_->preprocess_s : 0.0; }
 
 Result<RegistrationResult> registerClouds(const PointCloud& target, const PointCloud& source,
                                           const Eigen::Isometry3d& T_target_source_init,

@@ -21,6 +21,7 @@
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/progress.h"
 #include "tilam/core/result.h"
+#include "tilam/core/rotation.h"
 
 namespace tilam {
 
@@ -61,6 +62,12 @@ const char* toString(Optimizer optimizer);        ///< "gn", "lm"
 [[nodiscard]] Status fromString(std::string_view text, NeighborSearch& out);
 [[nodiscard]] Status fromString(std::string_view text, Optimizer& out);
 
+/// The fewest inliers (correspondences within max_correspondence_m at the final transform) a registration must
+/// keep to be accepted. Six unknowns need a seventh correspondence to leave one residual degree of freedom:
+/// without it final_cost / (num_inliers - 6), the scale of the covariance (RegistrationResult::information),
+/// is undefined, and the pipeline could not weigh the result (stateCovarianceFromRegistration).
+constexpr std::size_t kMinRegistrationInliers = 7;
+
 /// Every knob of registerClouds. The defaults are what `tilam merge` uses; they were chosen on the real pairs in
 /// tests/data (the measurements behind each: docs/method.md §Deviations; current timings and errors: README).
 struct RegistrationSettings {
@@ -87,10 +94,10 @@ struct RegistrationSettings {
 
   // Optimisation.
   Optimizer optimizer = Optimizer::LevenbergMarquardt;
-  int max_iterations = 50;                ///< per level (GICP needs 3 to 10; point-to-point up to 100+)
-  double translation_tolerance_m = 1e-3;  ///< converged when an update moves less than this ...
-  double rotation_tolerance_rad = 0.1 * 3.14159265358979323846 / 180.0;  ///< ... and turns less than this
-  int num_threads = 0;  ///< threads of the TBB arena created for the call; 0 = all cores
+  int max_iterations = 50;                          ///< per level (GICP needs 3 to 10; point-to-point up to 100+)
+  double translation_tolerance_m = 1e-3;            ///< converged when an update moves less than this ...
+  double rotation_tolerance_rad = 0.1 * kDegToRad;  ///< ... and turns less than this
+  int num_threads = 0;                              ///< threads of the TBB arena created for the call; 0 = all cores
 
   // Quality gate (RegistrationResult::accepted).
   /// Fraction of the reduced source points with a correspondence within max_correspondence_m (what well
@@ -165,8 +172,7 @@ class RegistrationTarget {
   /// Error. Errors as for registerClouds.
   static Result<RegistrationTarget> prepare(const PointCloud& target, const RegistrationSettings& settings);
 
-  std::size_t numPoints() const;     ///< after reduction (fine level)
-  double preprocessSeconds() const;  ///< the time prepare() took
+  std::size_t numPoints() const;  ///< after reduction (fine level)
 
  private:
   explicit RegistrationTarget(std::shared_ptr<const detail::PreparedCloud> impl) : impl_(std::move(impl)) {}
