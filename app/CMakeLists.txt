@@ -22,6 +22,7 @@ add_executable(tilam
   cli/info_command.cpp
   cli/merge_command.cpp
   cli/process_command.cpp
+  cli/process_memory.cpp
   cli/simulate_command.cpp
 )
 tilam_target_defaults(tilam)

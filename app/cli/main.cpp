@@ -7,10 +7,12 @@
 
 #include "cli/commands.h"
 #include "cli/console.h"
+#include "cli/process_memory.h"
 #include "tilam/app/version.h"
 
 int main(int argc, char** argv) {
   using namespace tilam::cli;
+  prepareProcessHeap();
   CLI::App app{
       "tilam: terrain-inclination-aided 3D localization and mapping for outdoor ground robots.\n"
       "Simulates, inspects and processes stop-scan-go sessions (turntable LMS200 + IMU + encoders).",
