@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <QApplication>
+#include <QDoubleSpinBox>
 #include <QMessageBox>
 #include <QSignalSpy>
 #include <QTimer>
@@ -339,6 +340,30 @@ TEST(ParametersPanel, SettingsRoundTripThroughTheFields) {
   EXPECT_EQ(back.registration.voxel_size_m, 0.3);
   EXPECT_EQ(back.registration.max_correspondence_m, 2.0);
   EXPECT_EQ(back.map_voxel_m, 0.1);
+}
+
+// A spin box rounds to its decimals: the default terrain angle floor, 0.004 rad, shows as 0.23 deg. Reading the
+// panel back must give the exact settings it was given (the window runs the methods with them), and an edited
+// field its shown value.
+TEST(ParametersPanel, FieldsThatRoundKeepTheExactValueUntilEdited) {
+  ASSERT_TRUE(widgets_test::ensureApplication());
+  ParametersPanel panel;
+  const PipelineSettings defaults;
+  const PipelineSettings back = panel.settings();
+  EXPECT_EQ(back.ekf.terrain_min_angle_sigma_rad, defaults.ekf.terrain_min_angle_sigma_rad);
+  EXPECT_EQ(back.ekf.attitude_noise_rad, defaults.ekf.attitude_noise_rad);
+  EXPECT_EQ(back.ground.limit_dz_m, defaults.ground.limit_dz_m);
+  EXPECT_EQ(back.ground.limit_slope, defaults.ground.limit_slope);
+  EXPECT_EQ(back.ekf.slip_fraction, defaults.ekf.slip_fraction);
+  EXPECT_EQ(back.registration.voxel_size_m, defaults.registration.voxel_size_m);
+  EXPECT_EQ(back.registration.max_correspondence_m, defaults.registration.max_correspondence_m);
+
+  QDoubleSpinBox* floor = nullptr;
+  for (QDoubleSpinBox* box : panel.findChildren<QDoubleSpinBox*>())
+    if (box->toolTip().contains("pitch and roll")) floor = box;
+  ASSERT_NE(floor, nullptr);
+  floor->setValue(0.5);
+  EXPECT_DOUBLE_EQ(panel.settings().ekf.terrain_min_angle_sigma_rad, 0.5 * M_PI / 180.0);
 }
 
 }  // namespace

@@ -8,10 +8,10 @@
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include "tilam/core/rotation.h"
+
 namespace tilam::widgets {
 namespace {
-
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
 QDoubleSpinBox* spin(double lo, double hi, double step, int decimals, const QString& suffix, const QString& tip) {
   auto* box = new QDoubleSpinBox;
@@ -21,6 +21,14 @@ QDoubleSpinBox* spin(double lo, double hi, double step, int decimals, const QStr
   box->setSuffix(suffix);
   box->setToolTip(tip);
   return box;
+}
+
+// A spin box keeps its value rounded to its decimals, as Qt rounds it (0.004 rad shows as 0.23 deg, which is
+// 0.004014 rad). While `box` still holds what `given` (in the box's unit, `given * unit` in the settings' unit)
+// rounds to, the exact `given` stands; a value the user changed is taken as shown.
+double fieldValue(const QDoubleSpinBox* box, double given, double unit = 1.0) {
+  const double shown_of_given = QString::number(given / unit, 'f', box->decimals()).toDouble();
+  return box->value() == shown_of_given ? given : box->value() * unit;
 }
 
 }  // namespace
@@ -85,18 +93,18 @@ ParametersPanel::ParametersPanel(QWidget* parent) : QWidget(parent) {
 
 PipelineSettings ParametersPanel::settings() const {
   PipelineSettings s = base_;
-  s.ground.limit_dz_m = limit_dz_->value();
-  s.ground.limit_slope = limit_slope_->value();
+  s.ground.limit_dz_m = fieldValue(limit_dz_, base_.ground.limit_dz_m);
+  s.ground.limit_slope = fieldValue(limit_slope_, base_.ground.limit_slope);
   s.terrain = static_cast<TerrainModelKind>(terrain_->currentData().toInt());
   s.terrain_update = terrain_update_->isChecked();
-  s.ekf.terrain_update_spacing_m = terrain_spacing_->value();
-  s.ekf.terrain_min_angle_sigma_rad = angle_floor_deg_->value() * kDegToRad;
+  s.ekf.terrain_update_spacing_m = fieldValue(terrain_spacing_, base_.ekf.terrain_update_spacing_m);
+  s.ekf.terrain_min_angle_sigma_rad = fieldValue(angle_floor_deg_, base_.ekf.terrain_min_angle_sigma_rad, kDegToRad);
   s.ekf_noise_from_session = noise_from_session_->isChecked();
-  s.ekf.attitude_noise_rad = attitude_noise_deg_->value() * kDegToRad;
-  s.ekf.slip_fraction = slip_->value();
+  s.ekf.attitude_noise_rad = fieldValue(attitude_noise_deg_, base_.ekf.attitude_noise_rad, kDegToRad);
+  s.ekf.slip_fraction = fieldValue(slip_, base_.ekf.slip_fraction);
   s.registration.metric = static_cast<RegistrationMetric>(metric_->currentData().toInt());
-  s.registration.voxel_size_m = voxel_->value();
-  s.registration.max_correspondence_m = max_corr_->value();
+  s.registration.voxel_size_m = fieldValue(voxel_, base_.registration.voxel_size_m);
+  s.registration.max_correspondence_m = fieldValue(max_corr_, base_.registration.max_correspondence_m);
   return s;
 }
 
