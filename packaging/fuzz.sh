@@ -8,6 +8,7 @@
 #   packaging/fuzz.sh [target...]      default: all targets
 #   FUZZ_SECONDS=20                    time per target (-max_total_time)
 #   FUZZ_TIMEOUT_S=10 FUZZ_RSS_MB=2048 per-input time limit and memory limit
+#   FUZZ_JOBS=$(nproc)                 targets fuzzed at the same time
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -32,31 +33,41 @@ fi
 
 work=$(mktemp -d)
 trap 'rm -rf "${work}"' EXIT
-failed=()
-start_all=${SECONDS}
-printf '%-14s %12s %8s  %s\n' target executions seconds result
-for t in "${targets[@]}"; do
-  corpus="${work}/${t}"
+
+# One target: fuzz it, then write its table row to ${work}/<target>.row and "failed" to ${work}/<target>.failed.
+fuzz_one() {
+  local t=$1 corpus="${work}/${1}" log="${build}/findings/${1}/fuzz.log" start=${SECONDS} status=0 dict=()
   mkdir -p "${corpus}" "${build}/findings/${t}"
   cp tests/fuzz/corpus/"${t}"/* "${corpus}/"
-  dict=()
   [ -f "tests/fuzz/dict/${t}.dict" ] && dict=(-dict="tests/fuzz/dict/${t}.dict")
-  log="${build}/findings/${t}/fuzz.log"
-  start=${SECONDS}
-  status=0
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
     "${build}/tests/fuzz/fuzz_${t}" "${corpus}" "${dict[@]}" -max_total_time="${seconds}" \
     -timeout="${timeout_s}" -rss_limit_mb="${rss_mb}" -malloc_limit_mb="${rss_mb}" -max_len=65536 \
     -artifact_prefix="${build}/findings/${t}/" -print_final_stats=1 >"${log}" 2>&1 || status=$?
+  local execs result=ok
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "${log}" | tail -n 1)
-  result=ok
   if [ "${status}" -ne 0 ]; then
     result="FAILED (exit ${status}; see ${log})"
-    failed+=("${t}")
+    touch "${work}/${t}.failed"
   fi
-  printf '%-14s %12s %8s  %s\n' "${t}" "${execs:-?}" "$((SECONDS - start))" "${result}"
+  printf '%-14s %12s %8s  %s\n' "${t}" "${execs:-?}" "$((SECONDS - start))" "${result}" >"${work}/${t}.row"
+}
+
+# The targets run side by side, one per core (each fuzzer is single-threaded).
+jobs=${FUZZ_JOBS:-$(nproc)}
+start_all=${SECONDS}
+for t in "${targets[@]}"; do
+  while [ "$(jobs -rp | wc -l)" -ge "${jobs}" ]; do wait -n || true; done
+  fuzz_one "${t}" &
 done
-echo "fuzz: ${#targets[@]} target(s) in $((SECONDS - start_all)) s"
+wait
+failed=()
+printf '%-14s %12s %8s  %s\n' target executions seconds result
+for t in "${targets[@]}"; do
+  cat "${work}/${t}.row"
+  [ -e "${work}/${t}.failed" ] && failed+=("${t}")
+done
+echo "fuzz: ${#targets[@]} target(s) in $((SECONDS - start_all)) s, ${jobs} at a time"
 if [ ${#failed[@]} -gt 0 ]; then
   echo "fuzz: findings in: ${failed[*]}" >&2
   for t in "${failed[@]}"; do grep -E 'ERROR|SUMMARY|contract broken|runtime error' "${build}/findings/${t}/fuzz.log" | head -n 5 >&2; done
