@@ -6,10 +6,11 @@ add_library(tilam_app_common INTERFACE)
 target_include_directories(tilam_app_common INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated
                                                       ${CMAKE_CURRENT_SOURCE_DIR})
 
-# What the command-line executables share: exit codes and the progress bar, registration results as JSON.
+# What the command-line executables share: exit codes, the command-line runner and the progress bar,
+# registration results as JSON.
 add_library(tilam_cli_common STATIC cli/console.cpp cli/registration_json.cpp)
 tilam_target_defaults(tilam_cli_common)
-target_link_libraries(tilam_cli_common PUBLIC tilam::core tilam_app_common nlohmann_json::nlohmann_json)
+target_link_libraries(tilam_cli_common PUBLIC tilam::core tilam_app_common CLI11::CLI11 nlohmann_json::nlohmann_json)
 
 # tilam: the command line (batch parity with the GUI). No PCL, no VTK, no Qt: it starts in milliseconds.
 add_executable(tilam

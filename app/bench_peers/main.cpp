@@ -2,7 +2,6 @@
 // package), kept out of `tilam` so that the command line starts without loading PCL and VTK. `tilam bench
 // registration` runs this executable's `registration`; `tilam bench startup` runs its `pcl-merge` as the whole
 // process it compares `tilam merge` with. Exit codes as tilam's: 0 success, 1 failure, 2 usage error.
-#include <exception>
 #include <memory>
 #include <string>
 
@@ -54,13 +53,5 @@ int main(int argc, char** argv) {
   int exit_code = kExitOk;
   bench::addRegistrationBench(app, exit_code);
   addPclMerge(app, exit_code);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitUsage;
-  } catch (const std::exception& e) {
-    return fail(std::string("internal error: ") + e.what());
-  }
-  return exit_code;
+  return runCommandLine(app, argc, argv, exit_code);
 }

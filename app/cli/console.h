@@ -3,6 +3,8 @@
 
 #include <string>
 
+#include <CLI/CLI.hpp>
+
 #include "tilam/core/progress.h"
 
 namespace tilam::cli {
@@ -16,6 +18,11 @@ enum ExitCode : int {
 
 /// Prints "tilam: <message>" to stderr and returns kExitFailure.
 int fail(const std::string& message);
+
+/// Parses the command line into `app`, whose subcommand callbacks run the work and set `exit_code`, and returns
+/// the process's exit code: `exit_code`, 0 for --help and --version, kExitUsage for a wrong command line, and
+/// kExitFailure with one line for an exception out of the libraries (a broken precondition: a bug).
+int runCommandLine(CLI::App& app, int argc, char** argv, const int& exit_code);
 
 /// A progress bar on stderr when stderr is a terminal (redrawn in place), nothing otherwise.
 /// `label` names the work ("simulate"). The bar is cleared when the object is destroyed.

@@ -1,6 +1,5 @@
 // tilam: the command line of TILAM. Exit codes: 0 success, 1 failure (one line on stderr naming the input),
 // 2 usage error.
-#include <exception>
 #include <iostream>
 
 #include <CLI/CLI.hpp>
@@ -33,14 +32,5 @@ int main(int argc, char** argv) {
   addExportCommand(app, exit_code);
   addBenchCommand(app, exit_code);
 
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? kExitOk : kExitUsage;
-  } catch (const std::exception& e) {
-    // A broken precondition inside the libraries: a bug, but still one line and a failure code.
-    return fail(std::string("internal error: ") + e.what());
-  }
-  return exit_code;
+  return runCommandLine(app, argc, argv, exit_code);
 }
