@@ -10,7 +10,9 @@ packages=(
   clang-14 libclang-rt-14-dev  # libFuzzer and the sanitizers of packaging/fuzz.sh
   # libraries
   libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev libtbb-dev liblzf-dev libpng-dev libtiff-dev
-  libpcl-dev libvtk9-dev libvtk9-qt-dev libopencv-dev
+  libvtk9-dev libvtk9-qt-dev
+  libpcl-dev     # the benchmark peers (tilam-bench-peers) and the oracle tests only
+  libopencv-dev  # the tests' independent decoder of the terrain PNGs and TIFF
   qtbase5-dev libqt5serialport5-dev libqt5websockets5-dev libqt5charts5-dev
   libprotobuf-dev protobuf-compiler
   libgtest-dev libgmock-dev
