@@ -21,6 +21,7 @@
 
 #include "bench_peers/pcl_peers.h"
 #include "bench_peers/registration_cases.h"
+#include "cli/bench/timing.h"
 #include "cli/console.h"
 #include "cli/registration_json.h"
 #include "tilam/core/registration/registration.h"
@@ -95,11 +96,6 @@ struct Run {
   json extra = json::object();
   std::string error;
 };
-
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 // Repeats `once` until `repeats` runs or the budget is spent (at least one run).
 template <class Once>
@@ -216,10 +212,6 @@ Run runOpen3d(const Options& o, const Method& m, const RegistrationCase& c, cons
   return run;
 }
 
-json poseErrorJson(const PoseError& e) {
-  return {{"translation_m", e.translation_m}, {"rotation_deg", e.rotation_deg}};
-}
-
 bool accurate(const PoseError& e) {
   return e.translation_m <= kAccuracyTranslation_m && e.rotation_deg <= kAccuracyRotation_deg;
 }
@@ -287,17 +279,16 @@ json runCase(const Options& o, const RegistrationCase& c, const std::vector<Meth
       continue;
     }
     const PoseError e = poseError(c.T_reference, run.T);
-    const double med = median(run.seconds);
-    const auto [lo, hi] = std::minmax_element(run.seconds.begin(), run.seconds.end());
+    const Timing t = summarizeTimes(run.seconds);
     std::cout << std::setw(15) << (std::to_string(run.source_points) + "/" + std::to_string(run.target_points))
-              << std::setw(8) << fixed(med * 1e3, 1) << "ms" << std::setw(20)
-              << (fixed(*lo * 1e3, 1) + ".." + fixed(*hi * 1e3, 1)) << std::setw(5) << run.seconds.size()
+              << std::setw(8) << fixed(t.median_s * 1e3, 1) << "ms" << std::setw(20)
+              << (fixed(t.min_s * 1e3, 1) + ".." + fixed(t.max_s * 1e3, 1)) << std::setw(5) << run.seconds.size()
               << std::setw(10) << fixed(e.translation_m * 100.0, 2) << std::setw(10) << fixed(e.rotation_deg, 3) << "  "
               << (run.converged ? "yes" : "no") << (run.accepted ? "" : " (rejected)") << "\n";
     j["runs"] = run.seconds.size();
-    j["median_s"] = med;
-    j["min_s"] = *lo;
-    j["max_s"] = *hi;
+    j["median_s"] = t.median_s;
+    j["min_s"] = t.min_s;
+    j["max_s"] = t.max_s;
     j["times_s"] = run.seconds;
     j["source_points_used"] = run.source_points;
     j["target_points_used"] = run.target_points;
@@ -369,7 +360,7 @@ json runScaling(const Options& o) {
       rows.push_back({{"points", n}, {"error", run.error}});
       continue;
     }
-    const double med = median(run.seconds);
+    const double med = summarizeTimes(run.seconds).median_s;
     const PoseError e = poseError(c.T_reference, run.T);
     std::cout << "  " << std::setw(7) << n << " points: " << fixed(med * 1e3, 1) << " ms (" << run.source_points
               << " after reduction), error " << fixed(e.translation_m * 100.0, 2) << " cm, " << fixed(e.rotation_deg, 3)

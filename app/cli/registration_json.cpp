@@ -22,6 +22,10 @@ PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b) 
   return {delta.topRightCorner<3, 1>().norm(), angle * 180.0 / M_PI};
 }
 
+nlohmann::ordered_json poseErrorJson(const PoseError& e) {
+  return {{"translation_m", e.translation_m}, {"rotation_deg", e.rotation_deg}};
+}
+
 nlohmann::ordered_json registrationResultJson(const RegistrationResult& r) {
   nlohmann::ordered_json information = nlohmann::json::array();
   for (int i = 0; i < 6; ++i) {

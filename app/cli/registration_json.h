@@ -22,6 +22,9 @@ struct PoseError {
 };
 PoseError poseError(const Eigen::Isometry3d& T_a, const Eigen::Isometry3d& T_b);
 
+/// {"translation_m": ..., "rotation_deg": ...}.
+nlohmann::ordered_json poseErrorJson(const PoseError& e);
+
 /// A few human-readable lines: the transform, its pose form and the quality numbers.
 std::string describeRegistration(const RegistrationResult& r);
 

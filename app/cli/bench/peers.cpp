@@ -5,7 +5,6 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -17,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli/bench/timing.h"
 #include "cli/console.h"
 #include "cli/registration_json.h"
 #include "tilam/io/atomic_file.h"
@@ -33,6 +33,12 @@ using json = nlohmann::ordered_json;
 fs::path selfPath() {
   std::error_code ec;
   return fs::read_symlink("/proc/self/exe", ec);
+}
+
+std::string commandLine(const std::vector<std::string>& args) {
+  std::string line;
+  for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
+  return line;
 }
 
 std::vector<char*> argvOf(std::vector<std::string>& args) {
@@ -73,11 +79,8 @@ Result<double> timeProcess(std::vector<std::string> args) {
     if (errno != EINTR) return Error(args[0] + ": waitpid failed: " + std::strerror(errno));
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
-    std::string line;
-    for (const std::string& a : args) line += (line.empty() ? "" : " ") + a;
-    return Error("'" + line + "' failed (status " + std::to_string(status) + ")");
-  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0)
+    return Error("'" + commandLine(args) + "' failed (status " + std::to_string(status) + ")");
   return seconds;
 }
 
@@ -87,20 +90,11 @@ struct Series {
   std::vector<double> seconds;
 };
 
-double median(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  return v[v.size() / 2];
-}
-
 json seriesJson(const Series& s) {
-  std::string line;
-  for (const std::string& a : s.command) line += (line.empty() ? "" : " ") + a;
-  return {{"name", s.name},
-          {"command", line},
-          {"runs", s.seconds.size()},
-          {"median_s", median(s.seconds)},
-          {"min_s", *std::min_element(s.seconds.begin(), s.seconds.end())},
-          {"max_s", *std::max_element(s.seconds.begin(), s.seconds.end())},
+  const Timing t = summarizeTimes(s.seconds);
+  return {{"name", s.name},           {"command", commandLine(s.command)},
+          {"runs", s.seconds.size()}, {"median_s", t.median_s},
+          {"min_s", t.min_s},         {"max_s", t.max_s},
           {"times_s", s.seconds}};
 }
 
@@ -144,7 +138,8 @@ int runStartup(const StartupOptions& o) {
     if (!T_ours) error = T_ours.message();
     if (!T_pcl) error = T_pcl.message();
     if (error.empty()) {
-      const double help_s = median(help.seconds), merge_s = median(merge.seconds), pcl_s = median(pcl.seconds);
+      const double help_s = summarizeTimes(help.seconds).median_s, merge_s = summarizeTimes(merge.seconds).median_s,
+                   pcl_s = summarizeTimes(pcl.seconds).median_s;
       const PoseError e_ours = poseError(*reference, *T_ours), e_pcl = poseError(*reference, *T_pcl);
       std::cout << std::fixed << std::setprecision(1) << "  tilam --help      " << help_s * 1e3 << " ms (target < "
                 << kHelpTarget_s * 1e3 << " ms)\n  tilam merge       " << merge_s * 1e3 << " ms, "
@@ -152,9 +147,8 @@ int runStartup(const StartupOptions& o) {
                 << " ms, " << e_pcl.translation_m * 100.0 << " cm from the reference\n  tilam merge is "
                 << pcl_s / merge_s << "x faster as a process (target >= " << kMergeSpeedupTarget << "x)\n";
       doc["series"] = json::array({seriesJson(help), seriesJson(merge), seriesJson(pcl)});
-      doc["merge_error_vs_reference"] = {{"translation_m", e_ours.translation_m},
-                                         {"rotation_deg", e_ours.rotation_deg}};
-      doc["pcl_error_vs_reference"] = {{"translation_m", e_pcl.translation_m}, {"rotation_deg", e_pcl.rotation_deg}};
+      doc["merge_error_vs_reference"] = poseErrorJson(e_ours);
+      doc["pcl_error_vs_reference"] = poseErrorJson(e_pcl);
       doc["merge_speedup_vs_pcl_process"] = pcl_s / merge_s;
       doc["targets"] = {{"help_under_30ms", help_s < kHelpTarget_s},
                         {"merge_50x_faster_than_pcl_process", pcl_s / merge_s >= kMergeSpeedupTarget}};

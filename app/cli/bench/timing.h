@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <utility>
 #include <vector>
 
 namespace tilam::cli {
@@ -11,6 +12,13 @@ namespace tilam::cli {
 struct Timing {
   double median_s = 0.0, min_s = 0.0, max_s = 0.0;
 };
+
+/// The median (the upper middle one of an even count), fastest and slowest of `seconds`; all 0 when empty.
+inline Timing summarizeTimes(std::vector<double> seconds) {
+  if (seconds.empty()) return {};
+  std::sort(seconds.begin(), seconds.end());
+  return {seconds[seconds.size() / 2], seconds.front(), seconds.back()};
+}
 
 /// Runs `work` `repeats` times (>= 1) and returns the median, fastest and slowest run.
 template <class Work>
@@ -21,8 +29,7 @@ Timing timeRepeated(int repeats, Work&& work) {
     work();
     seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
-  std::sort(seconds.begin(), seconds.end());
-  return {seconds[seconds.size() / 2], seconds.front(), seconds.back()};
+  return summarizeTimes(std::move(seconds));
 }
 
 }  // namespace tilam::cli
