@@ -89,10 +89,8 @@ add_test(NAME Layering.BinaryCheckRejectsPclInBenchPeers
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)
 set_tests_properties(Layering.BinaryCheckRejectsPclInBenchPeers PROPERTIES
   PASS_REGULAR_EXPRESSION "loads [0-9]+ PCL/VTK/Qt/OpenCV libraries, e.g. libpcl" LABELS core)
-foreach(exe tilam-inspector)
-  add_test(NAME Layering.${exe}EmbedsNoSourcePath
-    COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY=$<TARGET_FILE:${exe}> -DALLOW_LIBS=ON
-            -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)
-  set_tests_properties(Layering.${exe}EmbedsNoSourcePath PROPERTIES LABELS core)
-endforeach()
-set_tests_properties(Layering.TilamLoadsNoPclVtkQtOpenCv PROPERTIES LABELS core)
+add_test(NAME Layering.tilam-inspectorEmbedsNoSourcePath
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DBINARY=$<TARGET_FILE:tilam-inspector> -DALLOW_LIBS=ON
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)
+set_tests_properties(Layering.TilamLoadsNoPclVtkQtOpenCv Layering.tilam-inspectorEmbedsNoSourcePath
+                     PROPERTIES LABELS core)
