@@ -121,5 +121,96 @@ TEST(VoxelDownsample, BrokenPreconditionsThrow) {
   EXPECT_THROW(voxelDownsample(bad, 1.0), std::invalid_argument);
 }
 
+// A cloud with every attribute, in a box of half-width `half` around `centre`.
+PointCloud attributedCloud(std::size_t n, double half, const Eigen::Vector3d& centre, std::uint32_t seed, int line) {
+  PointCloud cloud;
+  cloud.points = test::uniformPoints(n, half, seed);
+  for (Eigen::Vector3d& p : cloud.points) p += centre;
+  for (std::size_t i = 0; i < n; ++i) {
+    cloud.intensity.push_back(static_cast<float>((i * 37 + seed) % 255));
+    cloud.line.push_back(line);
+    cloud.label.push_back(i % 3 == 0 ? PointLabel::Ground : PointLabel::NonGround);
+  }
+  return cloud;
+}
+
+PointCloud concatenated(const std::vector<PointCloud>& parts) {
+  PointCloud all;
+  for (const PointCloud& p : parts) {
+    all.points.insert(all.points.end(), p.points.begin(), p.points.end());
+    all.intensity.insert(all.intensity.end(), p.intensity.begin(), p.intensity.end());
+    all.line.insert(all.line.end(), p.line.begin(), p.line.end());
+    all.label.insert(all.label.end(), p.label.begin(), p.label.end());
+  }
+  return all;
+}
+
+void expectSameCloud(const PointCloud& a, const PointCloud& b) {
+  ASSERT_EQ(a.size(), b.size());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(a.points[i], b.points[i]) << "point " << i;
+  EXPECT_EQ(a.intensity, b.intensity);
+  EXPECT_EQ(a.line, b.line);
+  EXPECT_EQ(a.label, b.label);
+}
+
+TEST(VoxelMap, IncrementalEqualsVoxelDownsampleOfEverythingBitForBit) {
+  std::vector<PointCloud> parts;
+  VoxelMap map(0.3);
+  for (int k = 0; k < 6; ++k) {
+    // Overlapping boxes, so later clouds add to the voxels of earlier ones.
+    parts.push_back(attributedCloud(3000, 4.0, Eigen::Vector3d(2.0 * k, 0.5 * k, 0.0), 100 + k, k));
+    map.add(parts.back());
+    expectSameCloud(map.cloud(), voxelDownsample(concatenated(parts), 0.3));
+  }
+  EXPECT_EQ(map.size(), map.cloud().size());
+}
+
+TEST(VoxelMap, CloudNearIsTheBruteForceSelectionOfCentroids) {
+  VoxelMap map(0.25, 2.0);
+  for (int k = 0; k < 4; ++k) map.add(attributedCloud(4000, 10.0, Eigen::Vector3d(5.0 * k, -3.0 * k, 0.0), 7 + k, k));
+  const PointCloud all = map.cloud();
+  for (const auto& [centre, radius] : std::vector<std::pair<Eigen::Vector2d, double>>{
+           {{0.0, 0.0}, 3.0}, {{12.0, -7.0}, 6.5}, {{-9.9, 9.9}, 1.0}, {{100.0, 0.0}, 5.0}, {{5.0, 5.0}, 0.0}}) {
+    PointCloud expected;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if ((all.points[i].head<2>() - centre).squaredNorm() > radius * radius) continue;
+      expected.points.push_back(all.points[i]);
+      expected.intensity.push_back(all.intensity[i]);
+      expected.line.push_back(all.line[i]);
+      expected.label.push_back(all.label[i]);
+    }
+    SCOPED_TRACE(testing::Message() << "centre " << centre.transpose() << " radius " << radius);
+    expectSameCloud(map.cloudNear(centre, radius), expected);
+  }
+}
+
+TEST(VoxelMap, IntensityIsKeptOnlyWhileEveryCloudHasIt) {
+  VoxelMap map(0.5);
+  map.add(attributedCloud(100, 2.0, Eigen::Vector3d::Zero(), 1, 0));
+  EXPECT_TRUE(map.cloud().hasIntensity());
+  PointCloud plain = attributedCloud(100, 2.0, Eigen::Vector3d(1.0, 0.0, 0.0), 2, 1);
+  plain.intensity.clear();
+  map.add(plain);
+  EXPECT_FALSE(map.cloud().hasIntensity());
+  EXPECT_TRUE(map.cloud().hasLine());
+  EXPECT_TRUE(map.cloud().hasLabel());
+}
+
+TEST(VoxelMap, ABadCloudThrowsAndLeavesTheMapAsItWas) {
+  VoxelMap map(0.5);
+  map.add(attributedCloud(200, 2.0, Eigen::Vector3d::Zero(), 3, 0));
+  const PointCloud before = map.cloud();
+  PointCloud bad = attributedCloud(10, 2.0, Eigen::Vector3d::Zero(), 4, 1);
+  bad.points[7] = Eigen::Vector3d(std::nan(""), 0.0, 0.0);
+  EXPECT_THROW(map.add(bad), std::invalid_argument);
+  PointCloud no_line = attributedCloud(10, 2.0, Eigen::Vector3d::Zero(), 5, 1);
+  no_line.line.clear();
+  EXPECT_THROW(map.add(no_line), std::invalid_argument);
+  expectSameCloud(map.cloud(), before);
+  EXPECT_THROW(VoxelMap(0.0), std::invalid_argument);
+  EXPECT_THROW(VoxelMap(1.0, 0.5), std::invalid_argument);
+  EXPECT_THROW((void)map.cloudNear(Eigen::Vector2d::Zero(), -1.0), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace tilam

@@ -4,12 +4,15 @@
 
 namespace tilam::core_detail {
 
-PointCloud selectLabel(const PointCloud& cloud, const std::vector<PointLabel>& labels, PointLabel wanted) {
+PointCloud selectLabel(const PointCloud& cloud, const std::vector<PointLabel>& labels, PointLabel wanted,
+                       bool keep_line_label) {
   PointCloud out;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     if (labels[i] != wanted) continue;
     out.points.push_back(cloud.points[i]);
     if (cloud.hasIntensity()) out.intensity.push_back(cloud.intensity[i]);
+    if (keep_line_label && cloud.hasLine()) out.line.push_back(cloud.line[i]);
+    if (keep_line_label && cloud.hasLabel()) out.label.push_back(cloud.label[i]);
   }
   return out;
 }

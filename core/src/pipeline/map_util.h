@@ -7,8 +7,10 @@
 
 namespace tilam::core_detail {
 
-/// The points (and intensities) of `cloud` whose label in `labels` (parallel to it) is `wanted`.
-PointCloud selectLabel(const PointCloud& cloud, const std::vector<PointLabel>& labels, PointLabel wanted);
+/// The points (and intensities) of `cloud` whose label in `labels` (parallel to it) is `wanted`; with
+/// `keep_line_label` their line and label too.
+PointCloud selectLabel(const PointCloud& cloud, const std::vector<PointLabel>& labels, PointLabel wanted,
+                       bool keep_line_label = false);
 
 /// Appends `scan_W` to `map` with its ground split `labels` as label and `scan_index` as line. Intensity is kept
 /// only while every appended scan has it.

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <deque>
+#include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -14,8 +17,6 @@
 namespace tilam {
 namespace {
 
-using core_detail::appendToMap;
-using core_detail::deduplicate;
 using core_detail::requirePositive;
 using core_detail::selectLabel;
 
@@ -32,7 +33,9 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& v) {
 // The encoder speed at t: linear between samples, 0 outside the log.
 class SpeedLog {
  public:
-  explicit SpeedLog(const std::vector<OdometrySample>& samples) : samples_(samples) {}
+  void push_back(const OdometrySample& sample) { samples_.push_back(sample); }
+  bool empty() const { return samples_.empty(); }
+  double lastTime() const { return samples_.back().t_s; }
   double at(double t) const {
     if (samples_.empty() || t < samples_.front().t_s || t > samples_.back().t_s) return 0.0;
     auto it = std::lower_bound(samples_.begin(), samples_.end(), t,
@@ -46,7 +49,7 @@ class SpeedLog {
   }
 
  private:
-  const std::vector<OdometrySample>& samples_;
+  std::vector<OdometrySample> samples_;
 };
 
 }  // namespace
@@ -96,6 +99,7 @@ Status PipelineSettings::validate() const {
   TILAM_RETURN_IF_ERROR(requirePositive("map_voxel_m", map_voxel_m));
   TILAM_RETURN_IF_ERROR(requirePositive("terrain_radius_m", terrain_radius_m));
   TILAM_RETURN_IF_ERROR(requirePositive("terrain_voxel_m", terrain_voxel_m));
+  TILAM_RETURN_IF_ERROR(requirePositive("registration_target_margin_m", registration_target_margin_m));
   if (Status s = ground.validate(); !s) return s.error().withContext("ground");
   if (Status s = surface.validate(); !s) return s.error().withContext("surface terrain");
   if (Status s = paper.validate(); !s) return s.error().withContext("paper terrain");
@@ -135,74 +139,70 @@ std::optional<Matrix6d> stateCovarianceFromRegistration(const RegistrationResult
   return cov;
 }
 
-Result<PipelineResult> runPipeline(const Session& session, const PipelineSettings& settings_in,
-                                   const ProgressCallback& progress) {
-  const auto run_start = Clock::now();
-  PipelineSettings settings = settings_in;
-  if (settings.ekf_noise_from_session) {
-    const SessionManifest& m = session.manifest;
-    // Noise-free sensors (a simulation with noise_scale 0) still need positive sigmas for the filter.
-    constexpr double kSmallestSigma = 1e-6;
-    settings.ekf.attitude_noise_rad = std::max(m.imu.attitude_noise_rad, kSmallestSigma);
-    settings.ekf.rate_noise_rad_s = m.imu.rate_noise_rad_s;
-    settings.ekf.rate_bias_rad_s = std::max(m.imu.rate_bias_rad_s, kSmallestSigma);
-    settings.ekf.speed_noise_m_s = m.odometry.speed_noise_m_s;
-    settings.ekf.slip_fraction = m.odometry.slip_fraction;
-  }
-  if (Status s = settings.validate(); !s) return s.error().withContext("pipeline settings");
-  if (session.imu.size() < 2) return Error("the session has no IMU log (needs at least 2 samples)");
-  if (session.odometry.empty()) return Error("the session has no odometry log");
-  if (session.scans.empty()) return Error("the session has no scans");
-  if (session.scans.size() != session.manifest.scans.size())
-    return Error("the session's scans and its manifest disagree");
+struct OnlinePipeline::Impl {
+  SessionManifest manifest;
+  PipelineSettings settings;
+  LocalizationMethod method = LocalizationMethod::Tilam;
+  bool uses_icp = false;
+  bool uses_terrain = false;
+  double min_spacing = 0.0;
+  Eigen::Isometry3d T_B_L = Eigen::Isometry3d::Identity();
 
-  const LocalizationMethod method = settings.method;
-  const bool uses_icp = method != LocalizationMethod::Odometry;
-  const bool uses_terrain = method == LocalizationMethod::Tilam && settings.terrain_update;
-  const double spacing = method == LocalizationMethod::Tilam ? settings.tilam_spacing_m : settings.icp_slam_spacing_m;
-  const double min_spacing = (1.0 - settings.scan_spacing_tolerance) * spacing;
-  const Eigen::Isometry3d T_B_L = session.manifest.robot.T_B_L;
-  const SpeedLog speed(session.odometry);
+  SpeedLog speed;
+  std::deque<ImuSample> imu_waiting;  // until the odometry reaches their time
+  struct PendingScan {
+    ScanRecord record;
+    Scan scan;
+  };
+  std::deque<PendingScan> scans_waiting;  // in time order, until the IMU reaches the end of their sweep
+  double last_scan_t_s = -std::numeric_limits<double>::infinity();
 
-  PipelineResult result;
-  result.settings = settings;
-
-  // Initial state: the origin of W, the IMU's first attitude, plus the injected error.
-  const ImuSample& first = session.imu.front();
-  Vector6d s0;
-  s0 << settings.initial_position_error_m, first.attitude.yaw_rad, first.attitude.pitch_rad, first.attitude.roll_rad;
-  Matrix6d P0 = Matrix6d::Zero();
-  for (int i = 0; i < 3; ++i) {
-    const double sigma = std::max(settings.initial_position_sigma_m, std::abs(settings.initial_position_error_m[i]));
-    P0(i, i) = sigma * sigma;
-  }
-  for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
-  PoseEkf ekf(s0, P0, settings.ekf);
-
-  // Scans in time order.
-  std::vector<std::size_t> scan_order(session.scans.size());
-  for (std::size_t i = 0; i < scan_order.size(); ++i) scan_order[i] = i;
-  std::stable_sort(scan_order.begin(), scan_order.end(), [&](std::size_t a, std::size_t b) {
-    return session.manifest.scans[a].t_s < session.manifest.scans[b].t_s;
-  });
-
-  PointCloud map_W;             // every merged point, before deduplication
-  PointCloud map_non_ground_W;  // the ICP target
-  std::optional<RegistrationTarget> target;
+  std::optional<PoseEkf> ekf;
+  std::optional<ImuSample> last_imu;
+  VoxelMap map_ground;
+  VoxelMap map_non_ground;
+  /// The ICP target source: non-ground points reduced as registration reduces them (raw when voxel_size_m = 0).
+  std::optional<VoxelMap> target_voxels;
+  PointCloud target_raw;
   const TerrainModel* terrain = nullptr;
   double distance_since_scan_m = 0.0;
   bool any_scan_used = false;
-  std::size_t next_scan = 0;
+  PointCloud latest_scan_W;
 
+  PipelineResult result;
   IntervalOutcome interval;
-  interval.t0_s = first.t_s;
   double interval_ekf_s = 0.0;
+  bool finished = false;
+  std::optional<Error> failed;
 
-  auto processScan = [&](std::size_t index) -> Status {
-    const Scan& scan = session.scans[index];
+  Impl(const SessionManifest& m, const PipelineSettings& s)
+      : manifest(m), settings(s), map_ground(s.map_voxel_m), map_non_ground(s.map_voxel_m) {
+    method = settings.method;
+    uses_icp = method != LocalizationMethod::Odometry;
+    uses_terrain = method == LocalizationMethod::Tilam && settings.terrain_update;
+    const double spacing = method == LocalizationMethod::Tilam ? settings.tilam_spacing_m : settings.icp_slam_spacing_m;
+    min_spacing = (1.0 - settings.scan_spacing_tolerance) * spacing;
+    T_B_L = manifest.robot.T_B_L;
+    if (settings.registration.voxel_size_m > 0.0) target_voxels.emplace(settings.registration.voxel_size_m);
+    result.settings = settings;
+  }
+
+  double scanEnd(const ScanRecord& r) const { return r.t_s + r.duration_s; }
+
+  // The ICP target near `position_W`: every non-ground voxel within the laser's range plus the margin.
+  PointCloud targetNear(const Eigen::Vector3d& position_W) const {
+    const double radius = manifest.laser.range_max_m + settings.registration_target_margin_m;
+    if (target_voxels) return target_voxels->cloudNear(position_W.head<2>(), radius);
+    PointCloud near;
+    for (const Eigen::Vector3d& p : target_raw.points)
+      if ((p.head<2>() - position_W.head<2>()).squaredNorm() <= radius * radius) near.points.push_back(p);
+    return near;
+  }
+
+  Status processScan(const ScanRecord& record, const Scan& scan) {
     ScanOutcome out;
-    out.scan_index = session.manifest.scans[index].index;
-    out.t_s = session.manifest.scans[index].t_s;
+    out.scan_index = record.index;
+    out.t_s = record.t_s;
     out.num_points = scan.cloud_L.size();
     out.odometry_distance_m = distance_since_scan_m;
     out.used = !any_scan_used || distance_since_scan_m >= min_spacing;
@@ -217,11 +217,11 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     // The first scan defines W: it stands at the origin with the EKF's attitude (the IMU averaged over the
     // sweep), whatever position error the EKF's state was given.
     if (first_scan) {
-      Vector6d start = ekf.poseState();
+      Vector6d start = ekf->poseState();
       start.head<3>().setZero();
       out.T_W_B_prior = poseFromState(start);
     } else {
-      out.T_W_B_prior = ekf.pose();
+      out.T_W_B_prior = ekf->pose();
     }
 
     // Ground separation in W at the EKF pose (eq. 4-5 need z up).
@@ -235,18 +235,16 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     for (PointLabel l : *labels) (l == PointLabel::Ground ? out.num_ground : out.num_non_ground) += 1;
     if (scan.cloud_L.hasLabel()) out.ground_score = scoreGround(*labels, scan.cloud_L.label);
 
-    // ICP of the non-ground points against the map, from the EKF pose.
+    // ICP of the non-ground points against the map near the scan, from the EKF pose.
     Eigen::Isometry3d T_W_B = out.T_W_B_prior;
     if (first_scan || !uses_icp) {
       out.merged = true;
     } else {
       t0 = Clock::now();
       const PointCloud source_L = selectLabel(scan.cloud_L, *labels, PointLabel::NonGround);
-      if (!target) {
-        Result<RegistrationTarget> prepared = RegistrationTarget::prepare(map_non_ground_W, settings.registration);
-        if (!prepared) return prepared.error().withContext(where + ": map");
-        target = std::move(prepared).value();
-      }
+      Result<RegistrationTarget> target =
+          RegistrationTarget::prepare(targetNear(out.T_W_B_prior.translation()), settings.registration);
+      if (!target) return target.error().withContext(where + ": map");
       Result<RegistrationResult> reg = registerClouds(*target, source_L, T_W_L_prior, settings.registration);
       out.registration_s = secondsSince(t0);
       if (!reg) return reg.error().withContext(where + ": registration");
@@ -254,8 +252,8 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
       if (reg->accepted) {
         const std::optional<Matrix6d> cov = stateCovarianceFromRegistration(*reg, T_B_L);
         if (cov) {
-          ekf.updatePose(reg->T_target_source * T_B_L.inverse(), *cov);
-          T_W_B = ekf.pose();
+          ekf->updatePose(reg->T_target_source * T_B_L.inverse(), *cov);
+          T_W_B = ekf->pose();
           out.merged = true;
         } else {
           out.registration->accepted = false;
@@ -267,15 +265,23 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
 
     // The scan in W at its final pose, for the map and the terrain model (its time goes to the first of them).
     t0 = Clock::now();
-    const PointCloud scan_W = out.merged || uses_terrain ? transformed(scan.cloud_L, T_W_B * T_B_L) : PointCloud();
+    PointCloud scan_W = transformed(scan.cloud_L, T_W_B * T_B_L);
+    scan_W.label = *labels;
+    scan_W.line.assign(scan_W.size(), out.scan_index);
     const double transform_s = secondsSince(t0);
 
     if (out.merged) {
       t0 = Clock::now();
-      appendToMap(map_W, scan_W, *labels, out.scan_index);
-      const PointCloud non_ground = selectLabel(scan_W, *labels, PointLabel::NonGround);
-      map_non_ground_W.points.insert(map_non_ground_W.points.end(), non_ground.points.begin(), non_ground.points.end());
-      target.reset();
+      map_ground.add(selectLabel(scan_W, *labels, PointLabel::Ground, true));
+      const PointCloud non_ground = selectLabel(scan_W, *labels, PointLabel::NonGround, true);
+      map_non_ground.add(non_ground);
+      if (target_voxels) {
+        PointCloud bare;
+        bare.points = non_ground.points;
+        target_voxels->add(bare);
+      } else {
+        target_raw.points.insert(target_raw.points.end(), non_ground.points.begin(), non_ground.points.end());
+      }
       out.map_s = transform_s + secondsSince(t0);
     }
 
@@ -293,77 +299,88 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
       TerrainSnapshot snapshot;
       snapshot.scan_index = out.scan_index;
       if (settings.terrain == TerrainModelKind::Surface) {
-        Result<SurfaceTerrainModel> model =
-            SurfaceTerrainModel::build(ground_W, session.manifest.robot, settings.surface);
+        Result<SurfaceTerrainModel> model = SurfaceTerrainModel::build(ground_W, manifest.robot, settings.surface);
         if (!model) return model.error().withContext(where + ": terrain model");
         snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(model).value());
       } else {
         Result<PaperTerrainModel> model =
-            PaperTerrainModel::build(ground_W, session.manifest.planned_path_W, session.manifest.robot, settings.paper);
+            PaperTerrainModel::build(ground_W, manifest.planned_path_W, manifest.robot, settings.paper);
         if (!model) return model.error().withContext(where + ": paper terrain model");
         snapshot.paper = std::make_shared<const PaperTerrainModel>(std::move(model).value());
       }
       snapshot.build_s = (out.merged ? 0.0 : transform_s) + secondsSince(t0);
       result.terrain_models.push_back(std::move(snapshot));
       terrain = &result.terrain_models.back().model();
-      ekf.resetTerrainSpacing();
+      ekf->resetTerrainSpacing();
     }
+    latest_scan_W = std::move(scan_W);
     result.scans.push_back(std::move(out));
     return Status::ok();
-  };
+  }
 
-  auto closeInterval = [&](double t_s) {
+  void closeInterval(double t_s) {
     interval.t1_s = t_s;
     interval.ekf_s = interval_ekf_s;
     result.intervals.push_back(interval);
     interval = IntervalOutcome();
     interval.t0_s = t_s;
     interval_ekf_s = 0.0;
-  };
+  }
 
   // A scan is processed at the end of its sweep: the robot stands still meanwhile, so the pose is the same, and
   // the EKF has averaged the IMU attitude over the sweep (0.2 deg per sample; the terrain model inherits the
   // scan pose's tilt, and on gentle terrain a 0.1 deg tilt is worth decimetres of position).
-  auto scanEnd = [&](std::size_t index) {
-    return session.manifest.scans[index].t_s + session.manifest.scans[index].duration_s;
-  };
-  auto processScansUpTo = [&](double t_s) -> Status {
-    while (next_scan < scan_order.size() && scanEnd(scan_order[next_scan]) <= t_s + 1e-9) {
-      const std::size_t index = scan_order[next_scan++];
+  Status processScansUpTo(double t_s) {
+    while (!scans_waiting.empty() && scanEnd(scans_waiting.front().record) <= t_s + 1e-9) {
+      const PendingScan pending = std::move(scans_waiting.front());
+      scans_waiting.pop_front();
       const bool had_scan = any_scan_used;
-      TILAM_RETURN_IF_ERROR(processScan(index));
+      TILAM_RETURN_IF_ERROR(processScan(pending.record, pending.scan));
       if (result.scans.back().used) {
-        if (had_scan) closeInterval(scanEnd(index));
+        if (had_scan) closeInterval(scanEnd(pending.record));
         interval.terrain_scan_index = uses_terrain ? result.scans.back().scan_index : -1;
       }
-      if (!reportProgress(progress, t_s / std::max(session.imu.back().t_s, 1e-9),
-                          "scan " + std::to_string(result.scans.back().scan_index)))
-        return Error("processing cancelled at scan " + std::to_string(result.scans.back().scan_index));
     }
     return Status::ok();
-  };
+  }
 
-  auto record = [&](double t_s) {
-    result.trajectory.push_back({t_s, ekf.pose()});
-    result.position_sigma_m.push_back(std::sqrt(ekf.covariance().topLeftCorner<3, 3>().trace()));
-  };
+  void record(double t_s) {
+    result.trajectory.push_back({t_s, ekf->pose()});
+    result.position_sigma_m.push_back(std::sqrt(ekf->covariance().topLeftCorner<3, 3>().trace()));
+  }
 
-  TILAM_RETURN_IF_ERROR(processScansUpTo(first.t_s));
-  record(first.t_s);
-  double next_report_s = first.t_s + 1.0;
-  for (std::size_t k = 1; k < session.imu.size(); ++k) {
-    const ImuSample& sample = session.imu[k];
-    const double t_prev = session.imu[k - 1].t_s;
+  // The initial state: the origin of W, the IMU's first attitude, plus the injected error.
+  void start(const ImuSample& first) {
+    Vector6d s0;
+    s0 << settings.initial_position_error_m, first.attitude.yaw_rad, first.attitude.pitch_rad, first.attitude.roll_rad;
+    Matrix6d P0 = Matrix6d::Zero();
+    for (int i = 0; i < 3; ++i) {
+      const double sigma = std::max(settings.initial_position_sigma_m, std::abs(settings.initial_position_error_m[i]));
+      P0(i, i) = sigma * sigma;
+    }
+    for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
+    ekf.emplace(s0, P0, settings.ekf);
+    interval.t0_s = first.t_s;
+  }
+
+  Status step(const ImuSample& sample) {
+    if (!ekf) {
+      start(sample);
+      TILAM_RETURN_IF_ERROR(processScansUpTo(sample.t_s));
+      record(sample.t_s);
+      last_imu = sample;
+      return Status::ok();
+    }
+    const double t_prev = last_imu->t_s;
     const double dt = sample.t_s - t_prev;
-    if (!(dt > 0.0)) return Error("imu.csv: sample " + std::to_string(k) + " is not later than the one before");
     const auto t0 = Clock::now();
     // Eq. 10 with the mean speed over the interval and the IMU's mean body rate over it.
     const double v = 0.5 * (speed.at(t_prev) + speed.at(sample.t_s));
-    ekf.predict(v, sample.rate_B_rad_s, dt);
+    ekf->predict(v, sample.rate_B_rad_s, dt);
     distance_since_scan_m += std::abs(v) * dt;
-    ekf.updateAttitude(sample.attitude);
+    ekf->updateAttitude(sample.attitude);
     if (uses_terrain && terrain) {
-      switch (ekf.updateTerrain(*terrain)) {
+      switch (ekf->updateTerrain(*terrain)) {
         case TerrainUpdateOutcome::Applied:
           ++interval.terrain_applied;
           break;
@@ -379,26 +396,183 @@ Result<PipelineResult> runPipeline(const Session& session, const PipelineSetting
     }
     ++interval.steps;
     interval_ekf_s += secondsSince(t0);
+    last_imu = sample;
     TILAM_RETURN_IF_ERROR(processScansUpTo(sample.t_s));
     record(sample.t_s);
-    if (sample.t_s >= next_report_s) {
+    return Status::ok();
+  }
+
+  // Processes the IMU samples the odometry covers (all of them once finished).
+  Status drainImu() {
+    while (!imu_waiting.empty() && (finished || (!speed.empty() && speed.lastTime() >= imu_waiting.front().t_s))) {
+      const ImuSample sample = imu_waiting.front();
+      imu_waiting.pop_front();
+      TILAM_RETURN_IF_ERROR(step(sample));
+    }
+    return Status::ok();
+  }
+
+  // Runs `work`; its first error sticks (the state is then half-updated, so no input is taken after it).
+  template <class Work>
+  Status guarded(Work&& work) {
+    if (failed) return *failed;
+    if (finished) return Error("the pipeline has finished; it takes no more input");
+    Status s = work();
+    if (!s) failed = s.error();
+    return s;
+  }
+};
+
+Result<OnlinePipeline> OnlinePipeline::create(const SessionManifest& manifest, const PipelineSettings& settings_in) {
+  PipelineSettings settings = settings_in;
+  if (settings.ekf_noise_from_session) {
+    // Noise-free sensors (a simulation with noise_scale 0) still need positive sigmas for the filter.
+    constexpr double kSmallestSigma = 1e-6;
+    settings.ekf.attitude_noise_rad = std::max(manifest.imu.attitude_noise_rad, kSmallestSigma);
+    settings.ekf.rate_noise_rad_s = manifest.imu.rate_noise_rad_s;
+    settings.ekf.rate_bias_rad_s = std::max(manifest.imu.rate_bias_rad_s, kSmallestSigma);
+    settings.ekf.speed_noise_m_s = manifest.odometry.speed_noise_m_s;
+    settings.ekf.slip_fraction = manifest.odometry.slip_fraction;
+  }
+  if (Status s = settings.validate(); !s) return s.error().withContext("pipeline settings");
+  return OnlinePipeline(std::make_unique<Impl>(manifest, settings));
+}
+
+OnlinePipeline::OnlinePipeline(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+OnlinePipeline::OnlinePipeline(OnlinePipeline&&) noexcept = default;
+OnlinePipeline& OnlinePipeline::operator=(OnlinePipeline&&) noexcept = default;
+OnlinePipeline::~OnlinePipeline() = default;
+
+Status OnlinePipeline::addOdometry(const OdometrySample& sample) {
+  Impl& m = *impl_;
+  return m.guarded([&]() -> Status {
+    if (!std::isfinite(sample.t_s) || !std::isfinite(sample.speed_m_s))
+      return Error("odometry: a sample at t = " + std::to_string(sample.t_s) + " s is not finite");
+    if (!m.speed.empty() && !(sample.t_s > m.speed.lastTime()))
+      return Error("odometry: the sample at t = " + std::to_string(sample.t_s) + " s is not later than the one before");
+    m.speed.push_back(sample);
+    return m.drainImu();
+  });
+}
+
+Status OnlinePipeline::addImu(const ImuSample& sample) {
+  Impl& m = *impl_;
+  return m.guarded([&]() -> Status {
+    const bool finite = std::isfinite(sample.t_s) && sample.rate_B_rad_s.allFinite() &&
+                        std::isfinite(sample.attitude.yaw_rad) && std::isfinite(sample.attitude.pitch_rad) &&
+                        std::isfinite(sample.attitude.roll_rad);
+    if (!finite) return Error("imu: the sample at t = " + std::to_string(sample.t_s) + " s is not finite");
+    const double previous = !m.imu_waiting.empty() ? m.imu_waiting.back().t_s
+                            : m.last_imu           ? m.last_imu->t_s
+                                                   : -std::numeric_limits<double>::infinity();
+    if (!(sample.t_s > previous))
+      return Error("imu: the sample at t = " + std::to_string(sample.t_s) + " s is not later than the one before");
+    m.imu_waiting.push_back(sample);
+    return m.drainImu();
+  });
+}
+
+Status OnlinePipeline::addScan(const ScanRecord& record, Scan scan) {
+  Impl& m = *impl_;
+  return m.guarded([&]() -> Status {
+    const std::string where = "scan " + std::to_string(record.index);
+    if (!std::isfinite(record.t_s) || !(record.duration_s >= 0.0))
+      return Error(where + ": its time or sweep duration is not valid");
+    if (record.t_s < m.last_scan_t_s) return Error(where + ": it starts before the scan fed before it");
+    m.last_scan_t_s = record.t_s;
+    m.scans_waiting.push_back({record, std::move(scan)});
+    // A scan that ends before the newest processed IMU sample waits for the next one, as in a recorded run.
+    return Status::ok();
+  });
+}
+
+Status OnlinePipeline::finish() {
+  Impl& m = *impl_;
+  if (m.finished) return m.failed ? Status(*m.failed) : Status::ok();
+  if (m.failed) return *m.failed;
+  m.finished = true;
+  if (Status s = m.drainImu(); !s) {
+    m.failed = s.error();
+    return s;
+  }
+  // Scans after the last IMU sample cannot be localized; they are listed as unused.
+  for (const Impl::PendingScan& pending : m.scans_waiting) {
+    ScanOutcome out;
+    out.scan_index = pending.record.index;
+    out.t_s = pending.record.t_s;
+    out.num_points = pending.scan.cloud_L.size();
+    m.result.scans.push_back(std::move(out));
+  }
+  m.scans_waiting.clear();
+  if (m.last_imu) m.closeInterval(m.last_imu->t_s);
+  m.result.map_W = map();
+  return Status::ok();
+}
+
+const PipelineResult& OnlinePipeline::result() const { return impl_->result; }
+
+PointCloud OnlinePipeline::map() const {
+  PointCloud out = impl_->map_ground.cloud();
+  const PointCloud non_ground = impl_->map_non_ground.cloud();
+  const bool intensity = (out.empty() || out.hasIntensity()) && (non_ground.empty() || non_ground.hasIntensity());
+  out.points.insert(out.points.end(), non_ground.points.begin(), non_ground.points.end());
+  out.intensity.insert(out.intensity.end(), non_ground.intensity.begin(), non_ground.intensity.end());
+  out.line.insert(out.line.end(), non_ground.line.begin(), non_ground.line.end());
+  out.label.insert(out.label.end(), non_ground.label.begin(), non_ground.label.end());
+  if (!intensity) out.intensity.clear();
+  return out;
+}
+
+const PointCloud& OnlinePipeline::latestScan() const { return impl_->latest_scan_W; }
+bool OnlinePipeline::started() const { return impl_->ekf.has_value(); }
+double OnlinePipeline::time_s() const { return impl_->last_imu ? impl_->last_imu->t_s : 0.0; }
+std::size_t OnlinePipeline::pendingScans() const { return impl_->scans_waiting.size(); }
+
+Result<PipelineResult> runPipeline(const Session& session, const PipelineSettings& settings,
+                                   const ProgressCallback& progress) {
+  const auto run_start = Clock::now();
+  Result<OnlinePipeline> created = OnlinePipeline::create(session.manifest, settings);
+  if (!created) return created.error();
+  if (session.imu.size() < 2) return Error("the session has no IMU log (needs at least 2 samples)");
+  if (session.odometry.empty()) return Error("the session has no odometry log");
+  if (session.scans.empty()) return Error("the session has no scans");
+  if (session.scans.size() != session.manifest.scans.size())
+    return Error("the session's scans and its manifest disagree");
+  OnlinePipeline& pipeline = *created;
+
+  for (const OdometrySample& sample : session.odometry) {
+    if (Status s = pipeline.addOdometry(sample); !s) return s.error().withContext("odom.csv");
+  }
+  // Scans in time order.
+  std::vector<std::size_t> scan_order(session.scans.size());
+  for (std::size_t i = 0; i < scan_order.size(); ++i) scan_order[i] = i;
+  std::stable_sort(scan_order.begin(), scan_order.end(), [&](std::size_t a, std::size_t b) {
+    return session.manifest.scans[a].t_s < session.manifest.scans[b].t_s;
+  });
+  for (std::size_t index : scan_order)
+    TILAM_RETURN_IF_ERROR(pipeline.addScan(session.manifest.scans[index], session.scans[index]));
+
+  const double end_s = std::max(session.imu.back().t_s, 1e-9);
+  double next_report_s = session.imu.front().t_s + 1.0;
+  std::size_t scans_reported = 0;
+  for (std::size_t k = 0; k < session.imu.size(); ++k) {
+    const ImuSample& sample = session.imu[k];
+    if (k > 0 && !(sample.t_s > session.imu[k - 1].t_s))
+      return Error("imu.csv: sample " + std::to_string(k) + " is not later than the one before");
+    TILAM_RETURN_IF_ERROR(pipeline.addImu(sample));
+    const std::vector<ScanOutcome>& scans = pipeline.result().scans;
+    for (; scans_reported < scans.size(); ++scans_reported) {
+      const std::string name = "scan " + std::to_string(scans[scans_reported].scan_index);
+      if (!reportProgress(progress, sample.t_s / end_s, name)) return Error("processing cancelled at " + name);
+    }
+    if (k > 0 && sample.t_s >= next_report_s) {
       next_report_s += 1.0;
-      if (!reportProgress(progress, sample.t_s / std::max(session.imu.back().t_s, 1e-9), "localization"))
+      if (!reportProgress(progress, sample.t_s / end_s, "localization"))
         return Error("processing cancelled at t = " + std::to_string(sample.t_s) + " s");
     }
   }
-  // Scans after the last IMU sample cannot be localized; they are listed as unused.
-  while (next_scan < scan_order.size()) {
-    ScanOutcome out;
-    const std::size_t index = scan_order[next_scan++];
-    out.scan_index = session.manifest.scans[index].index;
-    out.t_s = session.manifest.scans[index].t_s;
-    out.num_points = session.scans[index].cloud_L.size();
-    result.scans.push_back(std::move(out));
-  }
-  closeInterval(session.imu.back().t_s);
-
-  result.map_W = deduplicate(map_W, settings.map_voxel_m);
+  TILAM_RETURN_IF_ERROR(pipeline.finish());
+  PipelineResult result = pipeline.result();
   result.total_s = secondsSince(run_start);
   return result;
 }

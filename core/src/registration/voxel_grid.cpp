@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <unordered_map>
 #include <utility>
 
 namespace tilam {
@@ -205,6 +206,159 @@ PointCloud voxelDownsample(const PointCloud& cloud, double voxel_size_m) {
       out.intensity[v] = static_cast<float>(intensity_sums[v] / counts[v]);
   }
   return out;
+}
+
+}  // namespace tilam
+
+namespace tilam {
+
+struct VoxelMap::Impl {
+  struct CellKey {
+    std::int64_t x, y;
+    bool operator==(const CellKey& o) const { return x == o.x && y == o.y; }
+  };
+  struct CellHash {
+    std::size_t operator()(const CellKey& k) const {
+      return static_cast<std::size_t>(mix(static_cast<std::uint64_t>(k.x) ^ mix(static_cast<std::uint64_t>(k.y))));
+    }
+  };
+
+  double voxel_m = 0.0;
+  double inv = 0.0;
+  double cell_m = 0.0;
+  VoxelTable<WideKey> table{512};
+  std::vector<Eigen::Vector3d> sums;
+  std::vector<std::uint32_t> counts;
+  std::vector<double> intensity_sums;
+  std::vector<std::int32_t> line;
+  std::vector<PointLabel> label;
+  bool started = false;  // the first cloud fixed which attributes are kept
+  bool has_intensity = false, has_line = false, has_label = false;
+  std::unordered_map<CellKey, std::vector<std::uint32_t>, CellHash> cells;
+
+  CellKey cellOf(const Eigen::Vector3d& p) const {
+    return CellKey{static_cast<std::int64_t>(std::floor(p.x() / cell_m)),
+                   static_cast<std::int64_t>(std::floor(p.y() / cell_m))};
+  }
+
+  // The voxels listed in `ids` (ascending), with their attributes.
+  PointCloud select(const std::vector<std::uint32_t>& ids) const {
+    PointCloud out;
+    out.points.reserve(ids.size());
+    for (std::uint32_t v : ids) {
+      out.points.push_back(sums[v] / static_cast<double>(counts[v]));
+      if (has_intensity) out.intensity.push_back(static_cast<float>(intensity_sums[v] / counts[v]));
+      if (has_line) out.line.push_back(line[v]);
+      if (has_label) out.label.push_back(label[v]);
+    }
+    return out;
+  }
+};
+
+VoxelMap::VoxelMap(double voxel_size_m, double cell_size_m) : impl_(std::make_unique<Impl>()) {
+  if (!(voxel_size_m > 0.0) || !std::isfinite(voxel_size_m))
+    throw std::invalid_argument("VoxelMap: voxel_size_m must be > 0 and finite");
+  if (!(cell_size_m > voxel_size_m) || !std::isfinite(cell_size_m))
+    throw std::invalid_argument("VoxelMap: cell_size_m must be finite and larger than voxel_size_m");
+  impl_->voxel_m = voxel_size_m;
+  impl_->inv = 1.0 / voxel_size_m;
+  impl_->cell_m = cell_size_m;
+}
+
+VoxelMap::VoxelMap(const VoxelMap& other) : impl_(std::make_unique<Impl>(*other.impl_)) {}
+VoxelMap& VoxelMap::operator=(const VoxelMap& other) {
+  if (this != &other) impl_ = std::make_unique<Impl>(*other.impl_);
+  return *this;
+}
+VoxelMap::VoxelMap(VoxelMap&&) noexcept = default;
+VoxelMap& VoxelMap::operator=(VoxelMap&&) noexcept = default;
+VoxelMap::~VoxelMap() = default;
+
+void VoxelMap::add(const PointCloud& cloud) {
+  Impl& m = *impl_;
+  const std::size_t n = cloud.size();
+  const auto check_size = [n](std::size_t size, const char* name) {
+    if (size != 0 && size != n)
+      throw std::invalid_argument(std::string("VoxelMap::add: attribute '") + name + "' size");
+  };
+  check_size(cloud.intensity.size(), "intensity");
+  check_size(cloud.line.size(), "line");
+  check_size(cloud.label.size(), "label");
+  if (n == 0) return;
+  if (m.started && m.has_line && !cloud.hasLine())
+    throw std::invalid_argument("VoxelMap::add: the map keeps line, the cloud has none");
+  if (m.started && m.has_label && !cloud.hasLabel())
+    throw std::invalid_argument("VoxelMap::add: the map keeps label, the cloud has none");
+  // Check every point before changing anything, so that a bad cloud leaves the map as it was.
+  for (std::size_t i = 0; i < n; ++i) {
+    bool ok = true;
+    (void)wideKey(cloud.points[i], m.inv, ok);
+    if (!ok) throwBadPoint(i);
+  }
+  if (!m.started) {
+    m.started = true;
+    m.has_intensity = cloud.hasIntensity();
+    m.has_line = cloud.hasLine();
+    m.has_label = cloud.hasLabel();
+  } else if (m.has_intensity && !cloud.hasIntensity()) {
+    m.has_intensity = false;
+    m.intensity_sums.clear();
+    m.intensity_sums.shrink_to_fit();
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    bool ok = true;
+    const Eigen::Vector3d& p = cloud.points[i];
+    const auto [v, is_new] = m.table.insert(wideKey(p, m.inv, ok));
+    if (is_new) {
+      m.sums.push_back(p);
+      m.counts.push_back(1);
+      if (m.has_intensity) m.intensity_sums.push_back(cloud.intensity[i]);
+      if (m.has_line) m.line.push_back(cloud.line[i]);
+      if (m.has_label) m.label.push_back(cloud.label[i]);
+      m.cells[m.cellOf(p)].push_back(v);
+      continue;
+    }
+    m.sums[v] += p;
+    ++m.counts[v];
+    if (m.has_intensity) m.intensity_sums[v] += cloud.intensity[i];
+    if (m.has_label && m.label[v] != cloud.label[i]) m.label[v] = PointLabel::Unknown;
+  }
+}
+
+std::size_t VoxelMap::size() const { return impl_->sums.size(); }
+double VoxelMap::voxelSize() const { return impl_->voxel_m; }
+
+PointCloud VoxelMap::cloud() const {
+  std::vector<std::uint32_t> all(impl_->sums.size());
+  for (std::uint32_t v = 0; v < all.size(); ++v) all[v] = v;
+  return impl_->select(all);
+}
+
+PointCloud VoxelMap::cloudNear(const Eigen::Vector2d& centre_xy, double radius_m) const {
+  const Impl& m = *impl_;
+  if (!(radius_m >= 0.0) || !centre_xy.allFinite())
+    throw std::invalid_argument("VoxelMap::cloudNear: radius_m must be >= 0 and the centre finite");
+  // A voxel is filed under the cell of its first point; its centroid stays inside the voxel, so less than
+  // sqrt(2) voxel edges away from that point horizontally.
+  const double reach = radius_m + 2.0 * m.voxel_m;
+  const std::int64_t x0 = static_cast<std::int64_t>(std::floor((centre_xy.x() - reach) / m.cell_m));
+  const std::int64_t x1 = static_cast<std::int64_t>(std::floor((centre_xy.x() + reach) / m.cell_m));
+  const std::int64_t y0 = static_cast<std::int64_t>(std::floor((centre_xy.y() - reach) / m.cell_m));
+  const std::int64_t y1 = static_cast<std::int64_t>(std::floor((centre_xy.y() + reach) / m.cell_m));
+  std::vector<std::uint32_t> ids;
+  const double r2 = radius_m * radius_m;
+  for (std::int64_t cx = x0; cx <= x1; ++cx) {
+    for (std::int64_t cy = y0; cy <= y1; ++cy) {
+      const auto it = m.cells.find(Impl::CellKey{cx, cy});
+      if (it == m.cells.end()) continue;
+      for (std::uint32_t v : it->second) {
+        const Eigen::Vector2d c = m.sums[v].head<2>() / static_cast<double>(m.counts[v]);
+        if ((c - centre_xy).squaredNorm() <= r2) ids.push_back(v);
+      }
+    }
+  }
+  std::sort(ids.begin(), ids.end());
+  return m.select(ids);
 }
 
 }  // namespace tilam

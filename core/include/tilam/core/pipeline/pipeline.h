@@ -80,6 +80,10 @@ struct PipelineSettings {
   double terrain_voxel_m = 0.2;
   /// Copy the sensor sigmas of the session's manifest into the EKF settings (the recorded sensor models).
   bool ekf_noise_from_session = true;
+  /// The ICP target is the non-ground map within laser.range_max_m plus this margin (horizontally) of the scan's
+  /// EKF position: every point a correspondence or a target normal can use, and a per-scan cost that stays flat
+  /// as the map grows (docs/method.md §ICP mapping).
+  double registration_target_margin_m = 5.0;
 
   GroundFilterSettings ground;
   SurfaceTerrainSettings surface;
@@ -143,6 +147,49 @@ struct PipelineResult {
   std::vector<IntervalOutcome> intervals;
   std::vector<TerrainSnapshot> terrain_models;
   double total_s = 0.0;  ///< wall clock of the whole run (everything above)
+};
+
+/// The pipeline fed one measurement at a time, as a robot produces them (tilam-robot); runPipeline feeds a
+/// recorded session through it, so the two give the same result.
+///
+/// Feed each stream in time order; the streams may interleave in any way. An IMU sample is processed once the
+/// odometry reaches its time (the encoder speed is interpolated between samples) or at finish(); a scan is
+/// processed at the first IMU sample at or after the end of its sweep. The state only grows by what is fed:
+/// the per-scan cost does not grow with the map (the ICP target is the map near the scan, kept in a voxel map
+/// updated at each merge). Not thread-safe: one thread feeds and reads it.
+class OnlinePipeline {
+ public:
+  /// `manifest` describes the robot and its sensors (its scan list is not used). Errors: invalid settings.
+  static Result<OnlinePipeline> create(const SessionManifest& manifest, const PipelineSettings& settings);
+  OnlinePipeline(OnlinePipeline&&) noexcept;
+  OnlinePipeline& operator=(OnlinePipeline&&) noexcept;
+  ~OnlinePipeline();
+
+  /// Errors (the pipeline then refuses further input): a sample earlier than the one before, a non-finite value,
+  /// input after finish(), the errors of processing a scan (its index named).
+  [[nodiscard]] Status addOdometry(const OdometrySample& sample);
+  [[nodiscard]] Status addImu(const ImuSample& sample);
+  /// `record` gives the scan's index, start time and sweep duration; scan.cloud_L its points.
+  [[nodiscard]] Status addScan(const ScanRecord& record, Scan scan);
+  /// End of input: processes what waits for odometry, lists scans after the last IMU sample as unused, closes the
+  /// last interval. Idempotent.
+  [[nodiscard]] Status finish();
+
+  /// Everything so far; map_W is filled by finish() (map() has it meanwhile). The trajectory has one pose per
+  /// processed IMU sample; scans lists the processed scans in time order.
+  const PipelineResult& result() const;
+  /// The merged scans, deduplicated (as PipelineResult::map_W). O(map size).
+  PointCloud map() const;
+  /// The newest used scan in W at its corrected pose, label = its ground split, line = its index; empty before.
+  const PointCloud& latestScan() const;
+  bool started() const;              ///< an IMU sample has been processed (the EKF runs)
+  double time_s() const;             ///< time of the newest processed IMU sample (0 before)
+  std::size_t pendingScans() const;  ///< scans fed but not processed yet
+
+ private:
+  struct Impl;
+  explicit OnlinePipeline(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
 };
 
 /// Runs `settings.method` over `session`. Needs the IMU and odometry logs and at least one scan. Errors:
