@@ -16,6 +16,7 @@ tilam_library(io SOURCES
   src/pose_lines.cpp
   src/results_store.cpp
   src/session_manifest.cpp
+  src/session_recorder.cpp
   src/session_store.cpp
   src/terrain_export.cpp
   src/terrain_image.cpp

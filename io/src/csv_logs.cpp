@@ -1,5 +1,11 @@
 #include "tilam/io/csv_logs.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -198,6 +204,139 @@ Status writeMarkersCsv(const std::filesystem::path& path, const std::vector<Mark
   for (const Marker& m : markers)
     table.values.insert(table.values.end(), {m.t_s, m.position_W.x(), m.position_W.y(), m.position_W.z()});
   return writeCsvTable(path, table);
+}
+
+namespace {
+
+const std::vector<std::string_view>& columnsOf(CsvLogAppender::Log log) {
+  switch (log) {
+    case CsvLogAppender::Log::Imu:
+      return kImuColumns;
+    case CsvLogAppender::Log::Odometry:
+      return kOdometryColumns;
+    case CsvLogAppender::Log::GroundTruth:
+      return kGroundTruthColumns;
+    case CsvLogAppender::Log::Markers:
+      break;
+  }
+  return kMarkerColumns;
+}
+
+// Writes all of `bytes`, going on after short writes and EINTR.
+Status writeAll(int fd, std::string_view bytes, const std::filesystem::path& path) {
+  while (!bytes.empty()) {
+    const ssize_t n = ::write(fd, bytes.data(), bytes.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) return Error(path.string() + ": cannot write: " + std::strerror(errno));
+    bytes.remove_prefix(static_cast<std::size_t>(n));
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<CsvLogAppender> CsvLogAppender::create(const std::filesystem::path& path, Log log) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_APPEND | O_CLOEXEC, 0666);
+  if (fd < 0) return Error(path.string() + ": cannot create: " + std::strerror(errno));
+  CsvLogAppender appender(fd, path, log);
+  TILAM_RETURN_IF_ERROR(writeAll(fd, headerLine(columnsOf(log)) + "\n", path));
+  return appender;
+}
+
+Result<CsvLogAppender> CsvLogAppender::openHeaderOnly(const std::filesystem::path& path, Log log) {
+  Result<std::string> text = readWholeFile(path);
+  if (!text) return text.error();
+  if (*text != headerLine(columnsOf(log)) + "\n")
+    return Error(path.string() + ": expected a log holding only the header '" + headerLine(columnsOf(log)) + "'");
+  const int fd = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd < 0) return Error(path.string() + ": cannot open: " + std::strerror(errno));
+  return CsvLogAppender(fd, path, log);
+}
+
+CsvLogAppender::CsvLogAppender(CsvLogAppender&& other) noexcept
+    : fd_(std::exchange(other.fd_, -1)),
+      path_(std::move(other.path_)),
+      log_(other.log_),
+      buffer_(std::move(other.buffer_)),
+      rows_(other.rows_),
+      last_t_s_(other.last_t_s_) {}
+
+CsvLogAppender& CsvLogAppender::operator=(CsvLogAppender&& other) noexcept {
+  if (this == &other) return *this;
+  if (fd_ >= 0) {
+    (void)flush();
+    ::close(fd_);
+  }
+  fd_ = std::exchange(other.fd_, -1);
+  path_ = std::move(other.path_);
+  log_ = other.log_;
+  buffer_ = std::move(other.buffer_);
+  rows_ = other.rows_;
+  last_t_s_ = other.last_t_s_;
+  return *this;
+}
+
+CsvLogAppender::~CsvLogAppender() {
+  if (fd_ < 0) return;
+  (void)flush();
+  ::close(fd_);
+}
+
+Status CsvLogAppender::appendRow(Log log, std::initializer_list<double> values) {
+  if (log != log_) throw std::logic_error("CsvLogAppender: a sample of another log");
+  if (fd_ < 0) throw std::logic_error("CsvLogAppender: used after a move");
+  const std::vector<std::string_view>& columns = columnsOf(log_);
+  const double t = *values.begin();
+  std::size_t c = 0;
+  for (double v : values) {
+    if (!std::isfinite(v))
+      return Error(path_.string() + ": sample " + std::to_string(rows_) + ": " + std::string(columns[c]) +
+                   " is not finite");
+    ++c;
+  }
+  if (rows_ > 0 && !(t > last_t_s_)) {
+    std::string a, b;
+    io_detail::appendDouble(a, t);
+    io_detail::appendDouble(b, last_t_s_);
+    return Error(path_.string() + ": sample " + std::to_string(rows_) + ": t " + a + " is not after t " + b +
+                 " of the sample before; times must increase strictly");
+  }
+  c = 0;
+  for (double v : values) {
+    if (c++ > 0) buffer_ += ',';
+    io_detail::appendDouble(buffer_, v);
+  }
+  buffer_ += '\n';
+  last_t_s_ = t;
+  ++rows_;
+  return Status::ok();
+}
+
+Status CsvLogAppender::append(const ImuSample& s) {
+  return appendRow(Log::Imu, {s.t_s, s.attitude.roll_rad, s.attitude.pitch_rad, s.attitude.yaw_rad, s.rate_B_rad_s.x(),
+                              s.rate_B_rad_s.y(), s.rate_B_rad_s.z()});
+}
+
+Status CsvLogAppender::append(const OdometrySample& s) { return appendRow(Log::Odometry, {s.t_s, s.speed_m_s}); }
+
+Status CsvLogAppender::append(const StampedPose& s) {
+  const Eigen::Vector3d& t = s.T_W_B.translation();
+  const EulerZYX e = eulerFromRotation(s.T_W_B.linear());
+  return appendRow(Log::GroundTruth, {s.t_s, t.x(), t.y(), t.z(), e.yaw_rad, e.pitch_rad, e.roll_rad});
+}
+
+Status CsvLogAppender::append(const Marker& m) {
+  return appendRow(Log::Markers, {m.t_s, m.position_W.x(), m.position_W.y(), m.position_W.z()});
+}
+
+Status CsvLogAppender::flush(bool sync) {
+  if (fd_ < 0) throw std::logic_error("CsvLogAppender: used after a move");
+  if (!buffer_.empty()) {
+    TILAM_RETURN_IF_ERROR(writeAll(fd_, buffer_, path_));
+    buffer_.clear();
+  }
+  if (sync && ::fdatasync(fd_) != 0) return Error(path_.string() + ": cannot sync: " + std::strerror(errno));
+  return Status::ok();
 }
 
 }  // namespace tilam

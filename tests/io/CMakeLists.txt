@@ -7,6 +7,7 @@ tilam_add_test(io_tests
     fuzz_regression_test.cpp
     pcd_pcl_test.cpp
     pcd_test.cpp
+    session_recorder_test.cpp
     session_store_test.cpp
     terrain_export_test.cpp
     terrain_store_test.cpp

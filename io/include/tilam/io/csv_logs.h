@@ -12,6 +12,7 @@
 // Angles are radians, rates rad/s, lengths metres, speeds m/s. All functions are thread-safe.
 
 #include <filesystem>
+#include <string>
 #include <vector>
 
 #include "tilam/core/result.h"
@@ -40,5 +41,43 @@ Result<Trajectory> readGroundTruthCsv(const std::filesystem::path& path);
 Result<std::vector<Marker>> readMarkersCsv(const std::filesystem::path& path);
 /// Writes markers.csv atomically.
 [[nodiscard]] Status writeMarkersCsv(const std::filesystem::path& path, const std::vector<Marker>& markers);
+
+/// One of the four logs, written as its samples arrive (SessionRecorder). create() truncates the file to its
+/// header line; each flush() appends the buffered rows with a single write(2) of whole lines, so a process killed
+/// at any moment leaves a file the reader above accepts, with every row flushed before. It refuses what the
+/// reader would reject (a non-finite value, a time not after the one before), naming the file and the sample.
+/// Move-only; not thread-safe.
+class CsvLogAppender {
+ public:
+  enum class Log { Imu, Odometry, GroundTruth, Markers };
+  static Result<CsvLogAppender> create(const std::filesystem::path& path, Log log);
+  /// Appends to an existing log that holds only its header (as create() leaves it). Errors: the file is missing,
+  /// or holds anything else.
+  static Result<CsvLogAppender> openHeaderOnly(const std::filesystem::path& path, Log log);
+  CsvLogAppender(CsvLogAppender&& other) noexcept;
+  CsvLogAppender& operator=(CsvLogAppender&& other) noexcept;
+  CsvLogAppender(const CsvLogAppender&) = delete;
+  CsvLogAppender& operator=(const CsvLogAppender&) = delete;
+  ~CsvLogAppender();  ///< flushes what is buffered (errors are lost: call flush() to see them)
+
+  // Each takes the sample type of its log (std::logic_error for another log).
+  [[nodiscard]] Status append(const ImuSample& sample);
+  [[nodiscard]] Status append(const OdometrySample& sample);
+  [[nodiscard]] Status append(const StampedPose& sample);  ///< ground truth
+  [[nodiscard]] Status append(const Marker& marker);
+  /// Writes the buffered rows; with `sync`, fdatasync()s the file as well.
+  [[nodiscard]] Status flush(bool sync = false);
+  std::size_t rows() const { return rows_; }  ///< appended so far (flushed or not)
+
+ private:
+  CsvLogAppender(int fd, std::filesystem::path path, Log log) : fd_(fd), path_(std::move(path)), log_(log) {}
+  Status appendRow(Log log, std::initializer_list<double> values);
+  int fd_ = -1;
+  std::filesystem::path path_;
+  Log log_ = Log::Imu;
+  std::string buffer_;
+  std::size_t rows_ = 0;
+  double last_t_s_ = 0.0;
+};
 
 }  // namespace tilam
