@@ -20,7 +20,15 @@ packages=(
   python3 python3-open3d
   # offscreen rendering for tests and screenshots
   xvfb xauth libgl1-mesa-dri mesa-utils
+  # the Foxglove WebSocket conformance client (tests/live/conformance): node, and npm below
+  nodejs
 )
+
+# npm: Debian's package only when there is no npm at all. A nodejs from another archive bundles its own npm,
+# and Debian's npm package would conflict with that nodejs package.
+if ! command -v npm >/dev/null 2>&1; then
+  packages+=(npm)
+fi
 
 missing=()
 for p in "${packages[@]}"; do
