@@ -267,6 +267,14 @@ TEST(FoxglovePointCloud, AbsentAttributesAreAbsentFields) {
   EXPECT_EQ(decoded->cloud.points[0], Eigen::Vector3d(1.0, 2.0, 3.0));
 }
 
+TEST(FoxglovePointCloud, EmptyCloudRoundTripsWithItsFields) {
+  PointCloud cloud;
+  auto decoded = decodePointCloud(encodePointCloud(1, "map", cloud));
+  ASSERT_TRUE(decoded) << decoded.message();
+  EXPECT_TRUE(decoded->cloud.empty());
+  EXPECT_EQ(decoded->frame_id, "map");
+}
+
 TEST(FoxglovePointCloud, LinesBeyondSixteenBitsUseUint32AndKeepNone) {
   PointCloud cloud;
   cloud.points = {{0.0, 0.0, 0.0}, {1.0, 0.0, 0.0}, {2.0, 0.0, 0.0}};
@@ -408,14 +416,14 @@ TEST(FoxglovePointCloud, FieldOutsideTheStrideIsAnErrorNamingTheField) {
   EXPECT_TRUE(contains(decoded.message(), "point_stride 12")) << decoded.message();
 }
 
-TEST(FoxglovePointCloud, MissingOrIntegerCoordinateIsAnError) {
+TEST(FoxglovePointCloud, FewerThanTwoOrIntegerCoordinatesAreAnError) {
   const Reflection r("foxglove.PointCloud");
   auto m = r.make();
   m->GetReflection()->SetUInt32(m.get(), field(*m, "point_stride"), 8);
   addPackedField(*m, "x", 0, kFloat32);
   auto decoded = decodePointCloud(m->SerializeAsString());
   ASSERT_FALSE(decoded);
-  EXPECT_TRUE(contains(decoded.message(), "no 'y' field")) << decoded.message();
+  EXPECT_TRUE(contains(decoded.message(), "fewer than two of the coordinate fields")) << decoded.message();
 
   addPackedField(*m, "y", 4, kUint32);
   decoded = decodePointCloud(m->SerializeAsString());

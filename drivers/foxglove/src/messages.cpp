@@ -486,7 +486,9 @@ Result<StampedPointCloud> decodePointCloud(std::string_view bytes) {
     if ((slot == &ground || slot == &scan) && !isInteger(f.type())) return Error(where + ": expected an integer type");
     *slot = FieldSlot{f.offset(), f.type()};
   }
-  if (!x || !y) return Error(name + ".fields: no '" + std::string(x ? "y" : "x") + "' field");
+  if ((x ? 1 : 0) + (y ? 1 : 0) + (z ? 1 : 0) < 2) {
+    return Error(name + ".fields: fewer than two of the coordinate fields 'x', 'y', 'z'");
+  }
 
   const std::size_t n = stride == 0 ? 0 : data.size() / stride;
   PointCloud& cloud = out.cloud;
@@ -498,8 +500,10 @@ Result<StampedPointCloud> decodePointCloud(std::string_view bytes) {
   const std::optional<double> no_line = scan ? noLineValue(scan->type) : std::nullopt;
   for (std::size_t i = 0; i < n; ++i) {
     const unsigned char* p = base + i * stride;
-    const Eigen::Vector3d local(readNumber(p + x->offset, x->type), readNumber(p + y->offset, y->type),
-                                z ? readNumber(p + z->offset, z->type) : 0.0);
+    const auto coordinate = [p](const std::optional<FieldSlot>& f) {
+      return f ? readNumber(p + f->offset, f->type) : 0.0;
+    };
+    const Eigen::Vector3d local(coordinate(x), coordinate(y), coordinate(z));
     if (!local.allFinite()) return Error(name + ".data: point " + std::to_string(i) + " is not finite");
     cloud.points[i] = T_frame_cloud * local;
     if (intensity) cloud.intensity[i] = static_cast<float>(readNumber(p + intensity->offset, intensity->type));

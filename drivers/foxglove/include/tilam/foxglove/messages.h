@@ -108,7 +108,7 @@ Result<PoseInFrame> decodePoseInFrame(std::string_view bytes);
 Result<PosesInFrame> decodePosesInFrame(std::string_view bytes);
 Result<FrameTransform> decodeFrameTransform(std::string_view bytes);
 
-/// Any layout the schema allows: x and y required, z optional (0 when absent), each FLOAT32 or FLOAT64;
+/// Any layout the schema allows: at least two of x, y, z (an absent one is 0), each FLOAT32 or FLOAT64;
 /// `intensity` of any numeric type; `ground` and `scan` of any integer type, read back as described at the
 /// top of this header (a ground value other than 0 or 1 is Unknown). Other fields are ignored.
 Result<StampedPointCloud> decodePointCloud(std::string_view bytes);
