@@ -25,6 +25,7 @@ tilam_library(core SOURCES
   src/terrain/local_fit.cpp
   src/terrain/paper_terrain_model.cpp
   src/terrain/surface_terrain_model.cpp
+  src/terrain/terrain_mesh.cpp
   src/trajectory.cpp
 )
 target_link_libraries(tilam_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb Threads::Threads)

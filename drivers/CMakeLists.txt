@@ -2,6 +2,7 @@
 tilam_library(drivers SOURCES
   src/sim/laser.cpp
   src/sim/path.cpp
+  src/sim/replay.cpp
   src/sim/robot_on_terrain.cpp
   src/sim/simulator.cpp
   src/sim/world.cpp

@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "tilam/core/pipeline/pipeline.h"
+#include "tilam/drivers/sim/replay.h"
 #include "tilam/drivers/sim/simulator.h"
 
 namespace tilam {
@@ -21,32 +22,25 @@ Session simulateSession(sim::SimulatorConfig config) {
   return std::move(session).value();
 }
 
-// The order in which a robot delivers its measurements: by time; a scan when its sweep ends, before the IMU
-// and odometry samples of that instant; odometry after IMU at equal times (the IMU then waits for it).
-struct Event {
-  double t_s;
-  int kind;  // 0 scan, 1 imu, 2 odometry
-  std::size_t index;
-};
-
-std::vector<Event> arrivalOrder(const Session& session) {
-  std::vector<Event> events;
-  for (std::size_t i = 0; i < session.scans.size(); ++i)
-    events.push_back({session.manifest.scans[i].t_s + session.manifest.scans[i].duration_s, 0, i});
-  for (std::size_t i = 0; i < session.imu.size(); ++i) events.push_back({session.imu[i].t_s, 1, i});
-  for (std::size_t i = 0; i < session.odometry.size(); ++i) events.push_back({session.odometry[i].t_s, 2, i});
-  std::stable_sort(events.begin(), events.end(),
-                   [](const Event& a, const Event& b) { return a.t_s != b.t_s ? a.t_s < b.t_s : a.kind < b.kind; });
-  return events;
+// One measurement into the pipeline (ground truth and markers are not its input).
+Status feed(OnlinePipeline& pipeline, const Session& session, const sim::SensorEvent& e) {
+  switch (e.kind) {
+    case sim::SensorEvent::Kind::Scan:
+      return pipeline.addScan(session.manifest.scans[e.index], session.scans[e.index]);
+    case sim::SensorEvent::Kind::Imu:
+      return pipeline.addImu(session.imu[e.index]);
+    case sim::SensorEvent::Kind::Odometry:
+      return pipeline.addOdometry(session.odometry[e.index]);
+    default:
+      return Status::ok();
+  }
 }
 
 PipelineResult runOnline(const Session& session, const PipelineSettings& settings) {
   Result<OnlinePipeline> pipeline = OnlinePipeline::create(session.manifest, settings);
   EXPECT_TRUE(pipeline) << pipeline.message();
-  for (const Event& e : arrivalOrder(session)) {
-    Status s = e.kind == 0   ? pipeline->addScan(session.manifest.scans[e.index], session.scans[e.index])
-               : e.kind == 1 ? pipeline->addImu(session.imu[e.index])
-                             : pipeline->addOdometry(session.odometry[e.index]);
+  for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
+    const Status s = feed(*pipeline, session, e);
     EXPECT_TRUE(s) << s.message();
   }
   EXPECT_TRUE(pipeline->finish());
@@ -94,10 +88,8 @@ TEST(OnlinePipeline, LatestScanAndMapFollowTheMerges) {
   EXPECT_FALSE(pipeline->started());
   EXPECT_TRUE(pipeline->latestScan().empty());
   std::size_t scans_seen = 0;
-  for (const Event& e : arrivalOrder(session)) {
-    Status s = e.kind == 0   ? pipeline->addScan(session.manifest.scans[e.index], session.scans[e.index])
-               : e.kind == 1 ? pipeline->addImu(session.imu[e.index])
-                             : pipeline->addOdometry(session.odometry[e.index]);
+  for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
+    const Status s = feed(*pipeline, session, e);
     ASSERT_TRUE(s) << s.message();
     const std::vector<ScanOutcome>& scans = pipeline->result().scans;
     if (scans.size() == scans_seen) continue;

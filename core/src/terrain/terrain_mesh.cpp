@@ -1,0 +1,50 @@
+#include "tilam/core/terrain/terrain_mesh.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "tilam/core/rotation.h"
+
+namespace tilam {
+
+TerrainMesh terrainMesh(const SurfaceTerrainModel& model) {
+  const SurfaceTerrainGrid& grid = model.grid();
+  const std::vector<double> slopes = model.nodeSlopesDeg();
+  TerrainMesh mesh;
+  mesh.vertices_W.reserve(grid.size());
+  for (int j = 0; j < grid.ny; ++j) {
+    for (int i = 0; i < grid.nx; ++i) {
+      const Eigen::Vector2d xy = grid.nodePosition(i, j);
+      mesh.vertices_W.emplace_back(xy.x(), xy.y(), grid.height_m[grid.index(i, j)]);
+      mesh.slope_deg.push_back(slopes[grid.index(i, j)]);
+    }
+  }
+  const auto covered = [&](int i, int j) { return grid.state[grid.index(i, j)] != TerrainNodeState::Uncovered; };
+  for (int j = 0; j + 1 < grid.ny; ++j) {
+    for (int i = 0; i + 1 < grid.nx; ++i) {
+      if (!covered(i, j) || !covered(i + 1, j) || !covered(i, j + 1) || !covered(i + 1, j + 1)) continue;
+      const int a = static_cast<int>(grid.index(i, j)), b = static_cast<int>(grid.index(i + 1, j));
+      const int c = static_cast<int>(grid.index(i + 1, j + 1)), d = static_cast<int>(grid.index(i, j + 1));
+      mesh.triangles.push_back({a, b, c});
+      mesh.triangles.push_back({a, c, d});
+    }
+  }
+  return mesh;
+}
+
+TerrainMesh terrainMesh(const PaperTerrainModel& model) {
+  TerrainMesh mesh;
+  for (const PaperTriangle& t : model.triangles()) {
+    const Eigen::Vector3d n = (t.A_W - t.B_W).cross(t.C_W - t.B_W);
+    const double slope_deg = n.norm() > 0.0 ? std::acos(std::min(1.0, std::abs(n.z()) / n.norm())) * kRadToDeg : 0.0;
+    const int base = static_cast<int>(mesh.vertices_W.size());
+    for (const Eigen::Vector3d* v : {&t.A_W, &t.B_W, &t.C_W}) {
+      mesh.vertices_W.push_back(*v);
+      mesh.slope_deg.push_back(slope_deg);
+    }
+    mesh.triangles.push_back({base, base + 1, base + 2});
+  }
+  return mesh;
+}
+
+}  // namespace tilam
