@@ -14,6 +14,7 @@
 #include "tilam/core/rotation.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
+#include "tilam/core/terrain/terrain_mesh.h"
 
 namespace tilam {
 namespace {
@@ -497,6 +498,35 @@ TEST(SurfaceTerrain, NodeSlopesAreTheInclineInDegrees) {
   for (std::size_t k = 0; k < grid.size(); ++k)
     if (grid.state[k] != TerrainNodeState::Uncovered) {
       EXPECT_NEAR(slopes[k], 12.0, 1e-6);
+    }
+}
+
+TEST(TerrainMesh, SurfaceMeshLiesOnThePlaneAndCoversOnlyCoveredCells) {
+  const Plane plane{Eigen::Vector2d(std::tan(8 * kDeg), std::tan(3 * kDeg)), 0.4};
+  const auto model = SurfaceTerrainModel::build(sampleSurface(plane, {0, 0}, {4, 4}, 8000, 0.0, 83), robot(),
+                                                SurfaceTerrainSettings{});
+  ASSERT_TRUE(model) << model.message();
+  const SurfaceTerrainGrid& grid = model->grid();
+  const TerrainMesh mesh = terrainMesh(*model);
+  ASSERT_EQ(mesh.vertices_W.size(), grid.size());
+  ASSERT_EQ(mesh.slope_deg.size(), grid.size());
+  const double incline_deg = std::atan(plane.g.norm()) / kDeg;
+  std::size_t covered_cells = 0;
+  for (int j = 0; j + 1 < grid.ny; ++j)
+    for (int i = 0; i + 1 < grid.nx; ++i) {
+      bool all = true;
+      for (auto [di, dj] : {std::pair{0, 0}, {1, 0}, {0, 1}, {1, 1}})
+        all = all && grid.state[grid.index(i + di, j + dj)] != TerrainNodeState::Uncovered;
+      covered_cells += all;
+    }
+  EXPECT_EQ(mesh.triangles.size(), 2 * covered_cells);
+  for (const auto& t : mesh.triangles)
+    for (int v : t) {
+      ASSERT_GE(v, 0);
+      ASSERT_LT(static_cast<std::size_t>(v), mesh.vertices_W.size());
+      const Eigen::Vector3d& p = mesh.vertices_W[v];
+      EXPECT_NEAR(p.z(), plane(p.x(), p.y()), 1e-6);
+      EXPECT_NEAR(mesh.slope_deg[v], incline_deg, 1e-6);
     }
 }
 
