@@ -8,3 +8,5 @@ tilam_library(drivers SOURCES
   src/sim/world_generator.cpp
 )
 target_link_libraries(tilam_drivers PUBLIC tilam::core PRIVATE TBB::tbb)
+
+add_subdirectory(live)
