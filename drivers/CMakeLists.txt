@@ -11,3 +11,4 @@ tilam_library(drivers SOURCES
 target_link_libraries(tilam_drivers PUBLIC tilam::core PRIVATE TBB::tbb)
 
 add_subdirectory(foxglove)
+add_subdirectory(live)
