@@ -54,3 +54,11 @@ target_link_libraries(tilam-inspector PRIVATE tilam::io tilam::widgets tilam_app
 install(TARGETS tilam tilam-inspector RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(TARGETS tilam-bench-peers RUNTIME DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/tilam)
 install(PROGRAMS bench_peers/open3d_registration.py DESTINATION ${CMAKE_INSTALL_DATADIR}/tilam)
+
+
+# tilam-robot: the robot-side daemon (simulator or drivers -> pipeline -> recording + live server). No Qt, no VTK.
+add_executable(tilam-robot robot/main.cpp robot/live_publisher.cpp)
+tilam_target_defaults(tilam-robot)
+target_link_libraries(tilam-robot PRIVATE tilam::core tilam::io tilam::drivers tilam::live tilam::foxglove
+                                          tilam_cli_common CLI11::CLI11 nlohmann_json::nlohmann_json)
+install(TARGETS tilam-robot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

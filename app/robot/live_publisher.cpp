@@ -1,0 +1,158 @@
+#include "robot/live_publisher.h"
+
+#include <algorithm>
+#include <chrono>
+#include <stdexcept>
+
+#include "tilam/core/terrain/terrain_mesh.h"
+#include "tilam/foxglove/messages.h"
+#include "tilam/foxglove/schemas.h"
+
+namespace tilam::robot {
+namespace {
+
+constexpr const char* kWorldFrame = "world";
+constexpr const char* kBaseFrame = "base_link";
+constexpr const char* kLaserFrame = "laser";
+constexpr double kSlopeColorMaxDeg = 20.0;  // as the inspector's terrain view and the exported slope image
+
+live::ChannelSpec protobufChannel(const std::string& topic, const std::string& schema_name) {
+  Result<std::string> schema = foxglove::fileDescriptorSet(schema_name);
+  if (!schema) throw std::logic_error(schema.message());
+  return live::ChannelSpec{topic, "protobuf", schema_name, "protobuf", std::move(schema).value()};
+}
+
+live::ChannelSpec jsonChannel(const std::string& topic, const std::string& schema_name, const nlohmann::json& schema) {
+  return live::ChannelSpec{topic, "json", schema_name, "jsonschema", schema.dump()};
+}
+
+nlohmann::json numberProperties(std::initializer_list<const char*> names) {
+  nlohmann::json properties = nlohmann::json::object();
+  for (const char* n : names) properties[n] = {{"type", "number"}};
+  return properties;
+}
+
+// Viridis-like ramp from flat (dark blue) to kSlopeColorMaxDeg (yellow).
+Eigen::Vector4f slopeColor(double slope_deg) {
+  const float t = static_cast<float>(std::clamp(slope_deg / kSlopeColorMaxDeg, 0.0, 1.0));
+  const Eigen::Vector3f a(0.267f, 0.005f, 0.329f), b(0.128f, 0.567f, 0.551f), c(0.993f, 0.906f, 0.144f);
+  const Eigen::Vector3f rgb = t < 0.5f ? a + (b - a) * (2.0f * t) : b + (c - b) * (2.0f * t - 1.0f);
+  return Eigen::Vector4f(rgb.x(), rgb.y(), rgb.z(), 0.85f);
+}
+
+}  // namespace
+
+std::uint64_t wallTimeNs() {
+  return static_cast<std::uint64_t>(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::system_clock::now().time_since_epoch())
+          .count());
+}
+
+LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& manifest)
+    : server_(server), T_B_L_(manifest.robot.T_B_L) {
+  const live::ChannelOptions latched{true, 1};
+  pose_ = server_.addChannel(protobufChannel("/tilam/pose", "foxglove.PoseInFrame"), latched);
+  trajectory_ = server_.addChannel(protobufChannel("/tilam/trajectory", "foxglove.PosesInFrame"), latched);
+  tf_ = server_.addChannel(protobufChannel("/tf", "foxglove.FrameTransform"), live::ChannelOptions{false, 4});
+  scan_ = server_.addChannel(protobufChannel("/tilam/scan", "foxglove.PointCloud"), latched);
+  map_ = server_.addChannel(protobufChannel("/tilam/map", "foxglove.PointCloud"), latched);
+  terrain_ = server_.addChannel(protobufChannel("/tilam/terrain", "foxglove.SceneUpdate"), latched);
+  imu_ = server_.addChannel(jsonChannel("/tilam/imu", "tilam.Imu",
+                                        {{"type", "object"},
+                                         {"properties", numberProperties({"t_s", "roll_rad", "pitch_rad", "yaw_rad",
+                                                                          "wx_rad_s", "wy_rad_s", "wz_rad_s"})}}),
+                            live::ChannelOptions{false, 8});
+  status_ = server_.addChannel(jsonChannel("/tilam/status", "tilam.Status",
+                                           {{"type", "object"},
+                                            {"properties",
+                                             {{"state", {{"type", "string"}}},
+                                              {"message", {{"type", "string"}}},
+                                              {"t_s", {{"type", "number"}}},
+                                              {"scans_processed", {{"type", "integer"}}},
+                                              {"scans_used", {{"type", "integer"}}},
+                                              {"scans_merged", {{"type", "integer"}}},
+                                              {"map_points", {{"type", "integer"}}},
+                                              {"last_registration", {{"type", "object"}}}}}}),
+                               latched);
+}
+
+void LivePublisher::publishImu(const ImuSample& s) {
+  const nlohmann::json j = {{"t_s", s.t_s},
+                            {"roll_rad", s.attitude.roll_rad},
+                            {"pitch_rad", s.attitude.pitch_rad},
+                            {"yaw_rad", s.attitude.yaw_rad},
+                            {"wx_rad_s", s.rate_B_rad_s.x()},
+                            {"wy_rad_s", s.rate_B_rad_s.y()},
+                            {"wz_rad_s", s.rate_B_rad_s.z()}};
+  server_.publish(imu_, wallTimeNs(), j.dump());
+}
+
+void LivePublisher::publishPipeline(const OnlinePipeline& pipeline, bool final) {
+  const PipelineResult& r = pipeline.result();
+  const std::uint64_t now = wallTimeNs();
+  if (!r.trajectory.empty() && (r.trajectory.size() > poses_sent_ || final)) {
+    if (poses_sent_ == 0)
+      server_.publish(tf_, now, foxglove::encodeFrameTransform(now, kBaseFrame, kLaserFrame, T_B_L_));
+    // The newest pose only: in-between ones reach the trajectory.
+    const StampedPose& newest = r.trajectory.back();
+    server_.publish(pose_, now, foxglove::encodePoseInFrame(now, kWorldFrame, newest.T_W_B));
+    server_.publish(tf_, now, foxglove::encodeFrameTransform(now, kWorldFrame, kBaseFrame, newest.T_W_B));
+    poses_sent_ = r.trajectory.size();
+    if (newest.t_s >= last_trajectory_s_ + 1.0 || final) {
+      last_trajectory_s_ = newest.t_s;
+      std::vector<Eigen::Isometry3d> poses;
+      poses.reserve(r.trajectory.size());
+      for (const StampedPose& p : r.trajectory) poses.push_back(p.T_W_B);
+      server_.publish(trajectory_, now, foxglove::encodePosesInFrame(now, kWorldFrame, poses));
+    }
+  }
+  if (r.scans.size() > scans_seen_) {
+    bool used = false, merged = false;
+    for (std::size_t i = scans_seen_; i < r.scans.size(); ++i) {
+      used = used || r.scans[i].used;
+      merged = merged || r.scans[i].merged;
+    }
+    scans_seen_ = r.scans.size();
+    if (used) server_.publish(scan_, now, foxglove::encodePointCloud(now, kWorldFrame, pipeline.latestScan()));
+    if (merged) server_.publish(map_, now, foxglove::encodePointCloud(now, kWorldFrame, pipeline.map()));
+  }
+  if (r.terrain_models.size() > terrain_models_sent_) {
+    terrain_models_sent_ = r.terrain_models.size();
+    const TerrainSnapshot& snapshot = r.terrain_models.back();
+    const TerrainMesh mesh = snapshot.surface ? terrainMesh(*snapshot.surface) : terrainMesh(*snapshot.paper);
+    std::vector<std::array<std::uint32_t, 3>> triangles;
+    triangles.reserve(mesh.triangles.size());
+    for (const std::array<int, 3>& t : mesh.triangles)
+      triangles.push_back(
+          {static_cast<std::uint32_t>(t[0]), static_cast<std::uint32_t>(t[1]), static_cast<std::uint32_t>(t[2])});
+    std::vector<Eigen::Vector4f> colors;
+    colors.reserve(mesh.slope_deg.size());
+    for (double s : mesh.slope_deg) colors.push_back(slopeColor(s));
+    server_.publish(
+        terrain_, now,
+        foxglove::encodeTerrainSceneUpdate(now, kWorldFrame, "terrain", mesh.vertices_W, triangles, colors));
+  }
+}
+
+void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::string& state,
+                                  const std::string& message) {
+  const PipelineResult& r = pipeline.result();
+  nlohmann::json j = {{"state", state},
+                      {"message", message},
+                      {"t_s", pipeline.time_s()},
+                      {"scans_processed", r.scans.size()},
+                      {"scans_used", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.used; })},
+                      {"scans_merged", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.merged; })},
+                      {"map_points", state == "finished" ? r.map_W.size() : pipeline.map().size()}};
+  for (auto it = r.scans.rbegin(); it != r.scans.rend(); ++it) {
+    if (!it->registration) continue;
+    const RegistrationResult& reg = *it->registration;
+    j["last_registration"] = {{"scan", it->scan_index},           {"accepted", reg.accepted},
+                              {"converged", reg.converged},       {"rms_m", reg.rms_m},
+                              {"inlier_ratio", reg.inlier_ratio}, {"seconds", it->registration_s}};
+    break;
+  }
+  server_.publish(status_, wallTimeNs(), j.dump());
+}
+
+}  // namespace tilam::robot

@@ -1,0 +1,242 @@
+// tilam-robot: the robot-side daemon. Measurements (the simulator, or the device drivers of a later release) ->
+// the TILAM pipeline -> the session recording and a live server speaking the Foxglove WebSocket protocol.
+// Exit codes: 0 after a clean shutdown (SIGINT/SIGTERM), 1 failure (one line on stderr), 2 usage error.
+#include <signal.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <CLI/CLI.hpp>
+
+#include "cli/console.h"
+#include "robot/live_publisher.h"
+#include "tilam/app/version.h"
+#include "tilam/core/pipeline/pipeline.h"
+#include "tilam/drivers/sim/replay.h"
+#include "tilam/drivers/sim/simulator.h"
+#include "tilam/io/session_recorder.h"
+#include "tilam/live/live_server.h"
+
+namespace {
+
+using namespace tilam;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+
+void onSignal(int) { g_stop = true; }
+
+int failure(const std::string& message) {
+  std::cerr << "tilam-robot: " << message << "\n";
+  return cli::kExitFailure;
+}
+
+// "HOST:PORT"; the error names the argument.
+Result<std::pair<std::string, std::uint16_t>> parseListen(const std::string& text) {
+  const std::size_t colon = text.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
+    return Error("--listen '" + text + "': expected HOST:PORT, e.g. 127.0.0.1:8765");
+  const std::string port_text = text.substr(colon + 1);
+  std::size_t used = 0;
+  unsigned long port = 0;
+  try {
+    port = std::stoul(port_text, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != port_text.size() || port > 65535)
+    return Error("--listen '" + text + "': the port '" + port_text + "' is not a number in 0..65535");
+  std::string host = text.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  return std::make_pair(host, static_cast<std::uint16_t>(port));
+}
+
+struct Options {
+  bool sim = false;
+  std::string scenario = "paper";
+  std::uint64_t seed = 1;
+  double speed = 1.0;
+  std::string listen = "127.0.0.1:8765";
+  std::string token;
+  std::string record;
+  bool force = false;
+  std::string method = "tilam";
+  bool exit_when_done = false;
+};
+
+int run(const Options& o) {
+  if (!o.sim) return failure("no device drivers are built in yet: pass --sim to run the simulated robot");
+  if (!(o.speed > 0.0) || !std::isfinite(o.speed)) return failure("--speed must be a positive number");
+  Result<std::pair<std::string, std::uint16_t>> listen = parseListen(o.listen);
+  if (!listen) return failure(listen.message());
+  live::LiveServerSettings server_settings;
+  server_settings.host = listen->first;
+  server_settings.port = listen->second;
+  server_settings.token = o.token;
+  if (Status s = server_settings.validate(); !s) return failure(s.message());
+  PipelineSettings settings;
+  if (Status s = fromString(o.method, settings.method); !s) return failure("--method: " + s.message());
+
+  // The simulated robot's whole run, then played back at --speed times real time.
+  Result<sim::SimulatorConfig> config = sim::scenarioConfig(o.scenario, o.seed);
+  if (!config) return failure("--scenario: " + config.message());
+  Session session;
+  {
+    cli::ProgressBar bar("simulate");
+    Result<Session> simulated = sim::simulate(*config, bar.callback());
+    if (!simulated) return failure("simulation: " + simulated.message());
+    session = std::move(simulated).value();
+  }
+  SessionManifest manifest = session.manifest;
+  manifest.scans.clear();
+  manifest.source.generator = std::string("tilam-robot ") + TILAM_VERSION;
+  manifest.name = "tilam-robot " + o.scenario + " seed " + std::to_string(o.seed);
+
+  std::optional<SessionRecorder> recorder;
+  if (!o.record.empty()) {
+    Result<SessionRecorder> created = SessionRecorder::create(o.record, manifest, {o.force, true, true});
+    if (!created) return failure("--record: " + created.message());
+    recorder.emplace(std::move(created).value());
+  }
+  Result<OnlinePipeline> pipeline = OnlinePipeline::create(manifest, settings);
+  if (!pipeline) return failure(pipeline.message());
+
+  Result<std::unique_ptr<live::LiveServer>> server =
+      live::LiveServer::start(server_settings, [](const live::LiveServerEvent& e) {
+        using Kind = live::LiveServerEvent::Kind;
+        const char* what = e.kind == Kind::ClientConnected      ? "client connected"
+                           : e.kind == Kind::ClientDisconnected ? "client disconnected"
+                           : e.kind == Kind::ConnectionRefused  ? "connection refused"
+                                                                : "protocol error";
+        std::fprintf(stderr, "tilam-robot: %s: %s%s%s\n", what, e.address.c_str(), e.message.empty() ? "" : ": ",
+                     e.message.c_str());
+      });
+  if (!server) return failure("--listen: " + server.message());
+  robot::LivePublisher publisher(**server, manifest);
+  std::fprintf(stderr, "tilam-robot: serving ws://%s:%u (foxglove.websocket.v1)%s\n", server_settings.host.c_str(),
+               (*server)->port(), o.record.empty() ? "" : (", recording to " + o.record).c_str());
+  std::fflush(stderr);
+
+  // Playback: each measurement when its time comes, at --speed times real time.
+  const std::vector<sim::SensorEvent> events = sim::arrivalOrder(session);
+  const Clock::time_point start = Clock::now();
+  const double t0 = events.empty() ? 0.0 : events.front().t_s;
+  double next_status_s = t0;
+  std::string state = "running";
+  std::string message;
+  for (const sim::SensorEvent& e : events) {
+    if (g_stop) break;
+    const auto due =
+        start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>((e.t_s - t0) / o.speed));
+    while (!g_stop && Clock::now() < due)
+      std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(100)));
+    if (g_stop) break;
+    Status fed = Status::ok();
+    using Kind = sim::SensorEvent::Kind;
+    switch (e.kind) {
+      case Kind::Scan: {
+        const ScanRecord& r = session.manifest.scans[e.index];
+        if (recorder) fed = recorder->addScan(session.scans[e.index], r.t_s, r.duration_s);
+        if (fed) fed = pipeline->addScan(r, session.scans[e.index]);
+        break;
+      }
+      case Kind::Imu:
+        if (recorder) fed = recorder->addImu(session.imu[e.index]);
+        if (fed) fed = pipeline->addImu(session.imu[e.index]);
+        publisher.publishImu(session.imu[e.index]);
+        break;
+      case Kind::Odometry:
+        if (recorder) fed = recorder->addOdometry(session.odometry[e.index]);
+        if (fed) fed = pipeline->addOdometry(session.odometry[e.index]);
+        break;
+      case Kind::GroundTruth:
+        if (recorder) fed = recorder->addGroundTruth(session.ground_truth[e.index]);
+        break;
+      case Kind::Marker:
+        if (recorder) fed = recorder->addMarker(session.markers[e.index]);
+        break;
+    }
+    if (!fed) {
+      state = "failed";
+      message = fed.message();
+      std::cerr << "tilam-robot: " << message << "\n";
+      break;
+    }
+    publisher.publishPipeline(*pipeline);
+    if (e.t_s >= next_status_s) {
+      next_status_s = e.t_s + 1.0;
+      publisher.publishStatus(*pipeline, state);
+      if (recorder) (void)recorder->flush();
+    }
+  }
+  if (state == "running") {
+    if (Status s = pipeline->finish(); !s) {
+      state = "failed";
+      message = s.message();
+    } else {
+      state = g_stop ? "stopped" : "finished";
+    }
+  }
+  if (recorder) {
+    if (Status s = recorder->flush(true); !s) std::cerr << "tilam-robot: " << s.message() << "\n";
+  }
+  publisher.publishPipeline(*pipeline, true);
+  publisher.publishStatus(*pipeline, state, message);
+  std::fprintf(stderr, "tilam-robot: run %s after %zu scans (%zu merged)%s\n", state.c_str(),
+               pipeline->result().scans.size(),
+               static_cast<std::size_t>(std::count_if(pipeline->result().scans.begin(), pipeline->result().scans.end(),
+                                                      [](const ScanOutcome& s) { return s.merged; })),
+               g_stop || o.exit_when_done ? "" : "; serving the final state until stopped (Ctrl+C)");
+  std::fflush(stderr);
+  // The final state stays served until SIGINT/SIGTERM.
+  while (!g_stop && !o.exit_when_done) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  (*server)->stop();
+  return state == "failed" ? cli::kExitFailure : cli::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  struct sigaction action {};
+  action.sa_handler = onSignal;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  CLI::App app{
+      "tilam-robot: the robot-side daemon of TILAM. Runs the robot's measurements through the TILAM pipeline,\n"
+      "records the session as it goes and streams pose, trajectory, scans, map and terrain model live over\n"
+      "the Foxglove WebSocket protocol (foxglove.websocket.v1): watch it with tilam-inspector or any\n"
+      "Foxglove-compatible viewer.",
+      "tilam-robot"};
+  app.set_version_flag("--version", std::string("tilam-robot ") + TILAM_VERSION);
+  Options o;
+  app.add_flag("--sim", o.sim, "Run the simulated robot (the default and, in this release, the only source)");
+  app.add_option("--scenario", o.scenario, "Simulator scenario (paper: stops every 3 m; paper-tilam: every 6 m)")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "Simulator seed")->capture_default_str();
+  app.add_option("--speed", o.speed, "Playback speed: K times real time (the paper run takes ~4 min at 1)")
+      ->capture_default_str();
+  app.add_option("--method", o.method, "Localization method: tilam, icp-slam or odometry")->capture_default_str();
+  app.add_option("--listen", o.listen,
+                 "Address of the live server, HOST:PORT (port 0: any free port). A non-loopback address "
+                 "needs --token")
+      ->capture_default_str();
+  app.add_option("--token", o.token,
+                 "Access token clients must send (header 'Authorization: Bearer T' or URL '?token=T')");
+  app.add_option("--record", o.record,
+                 "Record the session into this directory as it runs (a valid session at "
+                 "every moment: each scan is written whole)");
+  app.add_flag("--force", o.force, "Replace an existing session directory given to --record");
+  app.add_flag("--exit-when-done", o.exit_when_done, "Exit when the run ends instead of serving its final state");
+  app.footer("Exit codes: 0 after a clean shutdown (SIGINT, SIGTERM), 1 failure, 2 usage error.");
+  int exit_code = cli::kExitOk;
+  app.callback([&] { exit_code = run(o); });
+  return cli::runCommandLine(app, argc, argv, exit_code);
+}
