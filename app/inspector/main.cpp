@@ -18,14 +18,15 @@
 
 #include "inspector/render_bench.h"
 #include "tilam/app/version.h"
+#include "tilam/inspector/scenes.h"
 #include "tilam/io/atomic_file.h"
 #include "tilam/widgets/main_window.h"
 #include "tilam/widgets/scene_view.h"
-#include "tilam/widgets/scenes.h"
 
 namespace {
 
 using namespace tilam;
+using namespace tilam::inspector;
 using namespace tilam::widgets;
 
 int fail(const std::string& message) {

@@ -16,6 +16,7 @@
 #include <QTimer>
 #include <nlohmann/json.hpp>
 
+#include "tilam/inspector/document.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/widgets/main_window.h"
 #include "tilam/widgets/scene_view.h"
@@ -101,13 +102,13 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   bool decimated = false;
   for (int repeat = 0; repeat < 3; ++repeat) {
     const Clock::time_point t0 = Clock::now();
-    Result<widgets::InspectorDocument> doc = widgets::openDocument(pcd);
+    Result<inspector::InspectorDocument> doc = inspector::openDocument(pcd);
     if (!doc) {
       std::cerr << "tilam-inspector: " << doc.message() << '\n';
       return 1;
     }
     open_s.push_back(since(t0));  // read (the classes come from the file's `ground` field)
-    view.setCloud(std::move(doc->cloud), widgets::ColorMode::Class);  // VTK arrays, the first (decimated) frame
+    view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);  // VTK arrays, the first (decimated) frame
     first_s.push_back(since(t0));
     build_s.push_back(view.lastTimings().build_s);
     render_s.push_back(view.lastTimings().first_frame_s);
@@ -131,7 +132,7 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
     view.setInteractiveLod(lod_on == 1);
     view.renderNow();
     for (int k = 0; k < 7; ++k) {
-      view.setCameraPreset(k % 2 ? widgets::CameraPreset::Top : widgets::CameraPreset::ThreeQuarter);
+      view.setCameraPreset(k % 2 ? inspector::CameraPreset::Top : inspector::CameraPreset::ThreeQuarter);
       view.setInteractiveLod(lod_on == 1);
       (lod_on ? lod : full).push_back(view.renderNow());
     }

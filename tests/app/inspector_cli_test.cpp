@@ -61,7 +61,7 @@ std::string without(std::string text, const fs::path& path) {
 // ---------------------------------------------------------------------------------------------------------
 // Pixels. The views are drawn over a dark blue-grey gradient, RGB (23,26,33) at the bottom to (56,64,79) at
 // the top: no channel above 80, saturation (max-min)/max about 0.3. A view is checked by its own colours
-// (widgets/src/cloud_colors.cpp, the palette in tilam/widgets/scene.h) where its geometry is drawn, not by
+// (widgets/model/src/cloud_colors.cpp, the palette in tilam/inspector/scene.h) where its geometry is drawn, not by
 // bright pixels anywhere: the caption and the legend alone give those (they use the layers' colours too).
 
 // The largest channel difference between `p` and (r, g, b).

@@ -8,12 +8,17 @@
 #include <QImage>
 
 #include "golden_image.h"
+#include "tilam/inspector/scenes.h"
 #include "tilam/widgets/scene_view.h"
-#include "tilam/widgets/scenes.h"
 #include "widgets_test_env.h"
 
 namespace tilam::widgets {
 namespace {
+
+using inspector::ColorMode;
+using inspector::Scene;
+using inspector::ViewKind;
+using inspector::ViewRequest;
 
 namespace fs = std::filesystem;
 

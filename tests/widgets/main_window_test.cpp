@@ -24,6 +24,8 @@
 namespace tilam::widgets {
 namespace {
 
+using inspector::InspectorDocument;
+
 namespace fs = std::filesystem;
 
 constexpr int kWaitMs = 120'000;  // a generous bound for a background task on a loaded machine; not a speed test

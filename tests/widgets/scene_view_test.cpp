@@ -18,6 +18,11 @@
 namespace tilam::widgets {
 namespace {
 
+using inspector::CameraPreset;
+using inspector::CloudLayer;
+using inspector::ColorMode;
+using inspector::Scene;
+
 namespace fs = std::filesystem;
 
 class SceneViewTest : public ::testing::Test {
@@ -152,8 +157,8 @@ TEST_F(SceneViewTest, HiddenLayerLeavesNoPixels) {
     layer.cloud.points.push_back(cloud.points[i]);
   }
   ground.color_mode = column.color_mode = ColorMode::Fixed;
-  ground.color = palette::kGround;
-  column.color = palette::kNonGround;
+  ground.color = inspector::palette::kGround;
+  column.color = inspector::palette::kNonGround;
   scene.clouds = {ground, column};
   SceneView view;
   view.setFixedSize(320, 240);

@@ -1,11 +1,7 @@
 #pragma once
-// What the widget tests share: one QApplication per test process, and a small simulated session on disk.
+// What the widget tests share: one QApplication per test process, and the model tests' simulated session.
 
-#include <filesystem>
-#include <memory>
-
-#include "tilam/core/session.h"
-#include "tilam/widgets/document.h"
+#include "model/model_test_env.h"
 
 namespace tilam::widgets_test {
 
@@ -14,14 +10,9 @@ namespace tilam::widgets_test {
 /// X display: the caller fails the test (a rendering test that does not render is no test).
 bool ensureApplication();
 
-/// The paper scenario, seed 1, with a 1 deg laser (6 scans of about 11k points), simulated once per process and
-/// written to a session directory below the test output folder.
-const std::filesystem::path& sessionDir();
-std::shared_ptr<const Session> session();
-
-/// session() as an open document (path "paper-1") and its runs of TILAM, ICP-SLAM and odometry with the default
-/// settings, made once per process. Throws when a run fails.
-const widgets::InspectorDocument& document();
-const widgets::MethodRuns& runs();
+using inspector_test::document;
+using inspector_test::runs;
+using inspector_test::session;
+using inspector_test::sessionDir;
 
 }  // namespace tilam::widgets_test

@@ -41,10 +41,22 @@
 #include <map>
 #include <string_view>
 
+#include "tilam/inspector/cloud_colors.h"
 #include "tilam/io/atomic_file.h"
-#include "tilam/widgets/cloud_colors.h"
 
 namespace tilam::widgets {
+
+using inspector::CameraPreset;
+using inspector::CloudColors;
+using inspector::CloudLayer;
+using inspector::ColorMode;
+using inspector::MarkerLayer;
+using inspector::PolylineLayer;
+using inspector::Rgb;
+using inspector::Scene;
+using inspector::SurfaceLayer;
+namespace palette = inspector::palette;
+
 namespace {
 
 template <class T>

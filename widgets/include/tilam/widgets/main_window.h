@@ -8,8 +8,7 @@
 #include <QString>
 
 #include "tilam/core/pipeline/map_builder.h"
-#include "tilam/widgets/document.h"
-#include "tilam/widgets/scenes.h"
+#include "tilam/inspector/inspector_model.h"
 
 class QComboBox;
 class QDoubleSpinBox;
@@ -18,21 +17,22 @@ class QListWidget;
 class QPlainTextEdit;
 class QProgressBar;
 class QPushButton;
-class QSpinBox;
 class QTreeWidget;
-class QTreeWidgetItem;
-class QMenu;
 
 namespace tilam::widgets {
 
+class ExportController;
+class MergeController;
+class MergePanel;
 class ParametersPanel;
 class ProfileChart;
 class SceneView;
+class SessionController;
 class TaskRunner;
 
-/// The main window. Wires the document, the views and the background tasks; nothing algorithmic happens here.
-/// Opening, re-running, merging and exporting run on the TaskRunner's worker thread; the GUI thread only
-/// builds scenes and renders. GUI thread only.
+/// The main window. Wires the model (inspector::InspectorModel), its controllers (session, merge, export) and the
+/// views; it decides nothing itself. Opening, re-running, merging and exporting run on the TaskRunner's worker
+/// thread; the GUI thread only builds scenes and renders. GUI thread only.
 class MainWindow : public QMainWindow {
   Q_OBJECT
 
@@ -44,7 +44,7 @@ class MainWindow : public QMainWindow {
   /// A failure shows an error dialog and keeps what was open.
   void openPath(const QString& path);
   /// Shows a view of the open document (scan < 0: the view's default).
-  void showView(ViewKind view, int scan = -1);
+  void showView(inspector::ViewKind view, int scan = -1);
 
   // The merge workflow (the Merge panel's buttons call these).
   /// Proposes the smallest unmerged scan against the interactive map (started from the TILAM run).
@@ -65,9 +65,10 @@ class MainWindow : public QMainWindow {
 
   SceneView* sceneView() const { return view_; }
   TaskRunner* tasks() const { return tasks_; }
-  const InspectorDocument* document() const { return document_.get(); }
-  const std::optional<MapBuilder>& interactiveMap() const { return builder_; }
-  const std::optional<MergeProposal>& pendingMerge() const { return pending_; }
+  const inspector::InspectorModel& model() const { return model_; }
+  const inspector::InspectorDocument* document() const { return model_.document(); }
+  const std::optional<MapBuilder>& interactiveMap() const { return model_.merge().builder(); }
+  const std::optional<MergeProposal>& pendingMerge() const { return model_.merge().pending(); }
   /// The message of the last error dialog (empty if none).
   const QString& lastError() const { return last_error_; }
 
@@ -85,31 +86,30 @@ class MainWindow : public QMainWindow {
  private:
   void buildMenus();
   void buildDocks();
+  void buildControllers();
+  void documentShown(const QString& path);
   void rebuildTree();
   void refreshLayers();
   void refreshProfile(int scan);
-  void refreshMergeButtons();
+  void refreshMergePanel();
   void showInteractiveMap();
-  void showScenes(std::vector<Scene> scenes);
+  void showScenes(std::vector<inspector::Scene> scenes);
   void showError(const QString& title, const QString& message);
   /// A background task's error: a dialog, unless the operator cancelled the task (then a log line).
   void taskFailed(const QString& title, const QString& message);
   void log(const QString& line);
-  void addRecent(const QString& path);
-  void rebuildRecentMenu();
-  void rerun();
-  void chooseAndOpen(bool directory);
-  void chooseAndExport(const QString& what);
-  const PipelineResult* run(LocalizationMethod method) const;
   LocalizationMethod currentMethod() const;
-  ColorMode currentColorMode() const;
-  /// Starts a background task unless one runs (then says so in the status bar).
-  bool startTask(const QString& title, std::function<std::function<void()>(const ProgressCallback&)> job);
+  inspector::ColorMode currentColorMode() const;
 
+  inspector::InspectorModel model_;
   SceneView* view_ = nullptr;
   TaskRunner* tasks_ = nullptr;
   ParametersPanel* parameters_ = nullptr;
   ProfileChart* profile_ = nullptr;
+  MergePanel* merge_panel_ = nullptr;
+  SessionController* session_ = nullptr;
+  MergeController* merge_ = nullptr;
+  ExportController* export_ = nullptr;
   QTreeWidget* tree_ = nullptr;
   QListWidget* layers_ = nullptr;
   QPlainTextEdit* log_ = nullptr;
@@ -120,22 +120,6 @@ class MainWindow : public QMainWindow {
   QComboBox* method_box_ = nullptr;
   QComboBox* color_box_ = nullptr;
   QDoubleSpinBox* point_size_ = nullptr;
-  QSpinBox* merge_source_ = nullptr;
-  QSpinBox* merge_target_ = nullptr;
-  QLabel* merge_quality_ = nullptr;
-  QPushButton* merge_next_ = nullptr;
-  QPushButton* merge_pair_ = nullptr;
-  QPushButton* accept_ = nullptr;
-  QPushButton* reject_ = nullptr;
-  QPushButton* undo_ = nullptr;
-  QMenu* recent_menu_ = nullptr;
-
-  std::shared_ptr<const InspectorDocument> document_;
-  MethodRuns runs_;
-  std::optional<MapBuilder> builder_;
-  std::optional<MergeProposal> pending_;
-  ViewRequest current_;
-  bool showing_interactive_map_ = false;
   QString last_error_;
 };
 

@@ -12,7 +12,7 @@
 #include <QWidget>
 
 #include "tilam/core/result.h"
-#include "tilam/widgets/scene.h"
+#include "tilam/inspector/scene.h"
 
 namespace tilam::widgets {
 
@@ -27,22 +27,22 @@ class SceneView : public QWidget {
   ~SceneView() override;
 
   /// Shows `scene` alone, in place of what was shown, with the scene's camera preset.
-  void setScene(Scene scene);
+  void setScene(inspector::Scene scene);
   /// Shows `left` and `right` side by side with a shared camera (the preset of `left`).
-  void setSplitScenes(Scene left, Scene right);
+  void setSplitScenes(inspector::Scene left, inspector::Scene right);
   /// Shows one cloud in world coordinates (convenience for a single cloud file).
-  void setCloud(PointCloud cloud, ColorMode mode);
+  void setCloud(PointCloud cloud, inspector::ColorMode mode);
   /// The scenes shown (one, or two when split).
-  const std::vector<Scene>& scenes() const;
+  const std::vector<inspector::Scene>& scenes() const;
 
   /// Recolours every cloud layer that is not ColorMode::Fixed.
-  void setCloudColorMode(ColorMode mode);
+  void setCloudColorMode(inspector::ColorMode mode);
   /// Point size of every cloud layer, pixels.
   void setPointSize(float size_px);
   /// Shows or hides the layer `name` (in both viewports); unknown names are ignored.
   void setLayerVisible(const std::string& name, bool visible);
   bool isLayerVisible(const std::string& name) const;
-  void setCameraPreset(CameraPreset preset);
+  void setCameraPreset(inspector::CameraPreset preset);
 
   /// Above this many points in a cloud layer, a decimated copy is drawn while the camera moves (LOD).
   void setLodThreshold(std::size_t points);
@@ -88,7 +88,7 @@ class SceneView : public QWidget {
 
 /// Renders `scenes` (one, or two side by side) in a fresh top-level view of width x height pixels and writes
 /// the PNG. Needs a QApplication and a display (Xvfb will do).
-[[nodiscard]] Status renderScenesToPng(std::vector<Scene> scenes, int width, int height,
+[[nodiscard]] Status renderScenesToPng(std::vector<inspector::Scene> scenes, int width, int height,
                                        const std::filesystem::path& png);
 
 }  // namespace tilam::widgets

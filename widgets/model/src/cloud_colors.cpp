@@ -1,9 +1,9 @@
-#include "tilam/widgets/cloud_colors.h"
+#include "tilam/inspector/cloud_colors.h"
 
 #include <algorithm>
 #include <cmath>
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 namespace {
 
 // The q-quantile of `values` (copy; nth_element).
@@ -57,4 +57,4 @@ CloudColors colorCloud(const PointCloud& cloud, ColorMode mode, const Rgb& fixed
   return out;
 }
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

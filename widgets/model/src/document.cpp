@@ -1,11 +1,11 @@
-#include "tilam/widgets/document.h"
+#include "tilam/inspector/document.h"
 
 #include <system_error>
 
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/session_store.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 namespace fs = std::filesystem;
 
@@ -92,4 +92,4 @@ Result<PointCloud> classifiedScan(const InspectorDocument& document, std::size_t
   return cloud_W;
 }
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

@@ -1,7 +1,7 @@
 // The views as scenes (no display needed): what each holds, checked against the document and the runs.
-#include "tilam/widgets/scenes.h"
+#include "tilam/inspector/scenes.h"
 
-#include "tilam/widgets/cloud_colors.h"
+#include "tilam/inspector/cloud_colors.h"
 
 #include <algorithm>
 #include <cmath>
@@ -15,21 +15,21 @@
 
 #include <gtest/gtest.h>
 
-#include "widgets_test_env.h"
+#include "model_test_env.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 namespace {
 
 // Oracle: the simulator's true class of every point (`true_ground`, the session scan's labels) and its pose.
 TEST(ScenesTest, GroundViewShowsTheScanAtItsTruePoseWithTheTrueClasses) {
-  Result<std::vector<Scene>> scenes =
-      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
+  Result<std::vector<Scene>> scenes = buildView(inspector_test::document(), inspector_test::runs(),
+                                                {ViewKind::Ground, 3, LocalizationMethod::Tilam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   ASSERT_EQ(scenes->size(), 1u);
   const Scene& scene = scenes->front();
   EXPECT_EQ(scene.clouds.at(0).color_mode, ColorMode::Class);
   const PointCloud& shown = scene.clouds.at(0).cloud;
-  const Session& session = *widgets_test::document().session;
+  const Session& session = *inspector_test::document().session;
   const PointCloud& scan_L = session.scans[3].cloud_L;
   const std::vector<PointLabel>& truth = scan_L.label;
   ASSERT_EQ(shown.size(), scan_L.size());
@@ -66,7 +66,7 @@ TEST(ScenesTest, GroundViewShowsTheScanAtItsTruePoseWithTheTrueClasses) {
 }
 
 TEST(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
-  Result<std::vector<Scene>> scenes = buildView(widgets_test::document(), widgets_test::runs(),
+  Result<std::vector<Scene>> scenes = buildView(inspector_test::document(), inspector_test::runs(),
                                                 {ViewKind::Trajectory, -1, LocalizationMethod::Tilam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   const Scene& scene = scenes->front();
@@ -77,14 +77,14 @@ TEST(ScenesTest, TrajectoryViewHasEveryMethodTheTruthAndEveryMarker) {
   for (const PolylineLayer& l : scene.polylines)
     EXPECT_EQ(l.dashed, l.name == "trajectory icp-slam" || l.name == "trajectory odometry");
   ASSERT_EQ(scene.markers.size(), 1u);
-  EXPECT_EQ(scene.markers.front().points.size(), widgets_test::document().session->markers.size());
+  EXPECT_EQ(scene.markers.front().points.size(), inspector_test::document().session->markers.size());
   EXPECT_EQ(scene.camera, CameraPreset::Top);
 }
 
 TEST(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
   PipelineSettings settings;
   settings.terrain = TerrainModelKind::Paper;
-  Result<std::shared_ptr<const PipelineResult>> run = runMethod(widgets_test::document(), settings);
+  Result<std::shared_ptr<const PipelineResult>> run = runMethod(inspector_test::document(), settings);
   ASSERT_TRUE(run) << run.message();
   ASSERT_FALSE((*run)->terrain_models.empty());
   const TerrainSnapshot& snapshot = (*run)->terrain_models.front();
@@ -102,7 +102,7 @@ TEST(ScenesTest, PaperTerrainModelBecomesOneTrianglePerPaperTriangle) {
 }
 
 TEST(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
-  const TerrainSnapshot& snapshot = widgets_test::runs().at(LocalizationMethod::Tilam)->terrain_models.front();
+  const TerrainSnapshot& snapshot = inspector_test::runs().at(LocalizationMethod::Tilam)->terrain_models.front();
   ASSERT_TRUE(snapshot.surface);
   const SurfaceTerrainGrid& grid = snapshot.surface->grid();
   std::size_t cells = 0;
@@ -119,8 +119,8 @@ TEST(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
 }
 
 TEST(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {
-  Result<std::vector<Scene>> scenes =
-      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Merge, 1, LocalizationMethod::IcpSlam, {}});
+  Result<std::vector<Scene>> scenes = buildView(inspector_test::document(), inspector_test::runs(),
+                                                {ViewKind::Merge, 1, LocalizationMethod::IcpSlam, {}});
   ASSERT_TRUE(scenes) << scenes.message();
   ASSERT_EQ(scenes->size(), 2u);
   const Scene& before = (*scenes)[0];
@@ -140,12 +140,12 @@ TEST(ScenesTest, ViewsADocumentCannotShowAreErrors) {
     ASSERT_FALSE(scenes);
     EXPECT_NE(scenes.message().find("session"), std::string::npos) << scenes.message();
   }
-  Result<std::vector<Scene>> beyond =
-      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Scan, 99, LocalizationMethod::Tilam, {}});
+  Result<std::vector<Scene>> beyond = buildView(inspector_test::document(), inspector_test::runs(),
+                                                {ViewKind::Scan, 99, LocalizationMethod::Tilam, {}});
   ASSERT_FALSE(beyond);
   EXPECT_NE(beyond.message().find("no scan 99"), std::string::npos) << beyond.message();
-  Result<std::vector<Scene>> first =
-      buildView(widgets_test::document(), widgets_test::runs(), {ViewKind::Merge, 0, LocalizationMethod::Tilam, {}});
+  Result<std::vector<Scene>> first = buildView(inspector_test::document(), inspector_test::runs(),
+                                               {ViewKind::Merge, 0, LocalizationMethod::Tilam, {}});
   ASSERT_FALSE(first);
   EXPECT_NE(first.message().find("scan 0 starts the map"), std::string::npos) << first.message();
 }
@@ -200,4 +200,4 @@ TEST(ScenesTest, CloudFileCaptionSaysWhichGroundMethodSplitIt) {
 }
 
 }  // namespace
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

@@ -8,10 +8,10 @@
 
 #include "tilam/core/pipeline/map_builder.h"
 #include "tilam/core/pipeline/pipeline.h"
-#include "tilam/widgets/document.h"
-#include "tilam/widgets/scene.h"
+#include "tilam/inspector/document.h"
+#include "tilam/inspector/scene.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 /// The views of `tilam-inspector --view` (paper figures in brackets).
 enum class ViewKind {
@@ -77,4 +77,4 @@ Result<MapBuilder> mapBuilderFromRun(std::shared_ptr<const Session> session, con
                                      int merged_below, const PipelineSettings& settings,
                                      const ProgressCallback& progress = {});
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

@@ -1,4 +1,4 @@
-#include "tilam/widgets/scenes.h"
+#include "tilam/inspector/scenes.h"
 
 #include <algorithm>
 #include <cmath>
@@ -10,7 +10,7 @@
 #include "tilam/core/terrain/surface_terrain_model.h"
 #include "tilam/io/terrain_store.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 namespace {
 
 std::string methodName(LocalizationMethod method) {
@@ -517,4 +517,4 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
   return Error(where + ": unknown view");
 }
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

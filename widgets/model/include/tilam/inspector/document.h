@@ -15,7 +15,7 @@
 #include "tilam/core/result.h"
 #include "tilam/core/session.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 /// An open session directory, or an open cloud file.
 struct InspectorDocument {
@@ -57,4 +57,4 @@ Eigen::Isometry3d scanPose(const InspectorDocument& document, std::size_t index,
 Result<PointCloud> classifiedScan(const InspectorDocument& document, std::size_t index,
                                   const GroundFilterSettings& ground = {}, const PipelineResult* run = nullptr);
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

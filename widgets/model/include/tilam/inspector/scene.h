@@ -13,7 +13,7 @@
 
 #include "tilam/core/point_cloud.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 /// An 8-bit sRGB colour.
 struct Rgb {
@@ -131,4 +131,4 @@ Rgb category(int index);
 Rgb forLabel(PointLabel label);
 }  // namespace palette
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

@@ -1,9 +1,9 @@
-#include "tilam/widgets/scene.h"
+#include "tilam/inspector/scene.h"
 
 #include <algorithm>
 #include <array>
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 const char* toString(ColorMode mode) {
   switch (mode) {
@@ -100,4 +100,4 @@ Rgb forLabel(PointLabel label) {
 }
 
 }  // namespace palette
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector

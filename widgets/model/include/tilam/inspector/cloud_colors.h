@@ -5,9 +5,9 @@
 #include <string>
 #include <vector>
 
-#include "tilam/widgets/scene.h"
+#include "tilam/inspector/scene.h"
 
-namespace tilam::widgets {
+namespace tilam::inspector {
 
 /// The value range a ramp spans, for the colour bar.
 struct ColorRamp {
@@ -25,4 +25,4 @@ struct CloudColors {
 /// Colours `cloud` by `mode` (see ColorMode for the rules and fallbacks); `fixed` for ColorMode::Fixed.
 CloudColors colorCloud(const PointCloud& cloud, ColorMode mode, const Rgb& fixed);
 
-}  // namespace tilam::widgets
+}  // namespace tilam::inspector
