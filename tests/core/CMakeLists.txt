@@ -36,10 +36,17 @@ add_test(NAME Layering.CheckRejectsQtInCore
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
 set_tests_properties(Layering.CheckRejectsQtInCore PROPERTIES
   PASS_REGULAR_EXPRESSION "core/src/bad.cpp: #include <QString>" LABELS core)
+# ... and on the same tree whose inspector model (widgets/model) includes VTK.
+add_test(NAME Layering.CheckRejectsVtkInInspectorModel
+  COMMAND ${CMAKE_COMMAND} -DROOT=${CMAKE_CURRENT_SOURCE_DIR}/layering_fixture
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layering.cmake)
+set_tests_properties(Layering.CheckRejectsVtkInInspectorModel PROPERTIES
+  PASS_REGULAR_EXPRESSION "widgets/model/src/bad_vtk.cpp: #include <vtkActor.h>" LABELS core)
 
 # The link graph is the architecture: every target links exactly the layers it includes, downwards only, and
 # the command line links no Qt, VTK, PCL or OpenCV. The graph is generated from the real targets.
-set(graph_targets tilam_core tilam_io tilam_drivers tilam_widgets tilam tilam-inspector tilam-bench-peers)
+set(graph_targets tilam_core tilam_io tilam_drivers tilam_inspector tilam_widgets tilam tilam-inspector
+                  tilam-bench-peers)
 set(graph "set(TARGETS ${graph_targets})\n")
 foreach(t IN LISTS graph_targets)
   get_target_property(dir ${t} SOURCE_DIR)
@@ -68,7 +75,8 @@ set(fixture ${CMAKE_CURRENT_SOURCE_DIR}/link_graph_fixture)
 foreach(case_and_message
     "unused_link|tilam_drivers links tilam::io but no file of it includes a tilam/io/ header"
     "missing_link|tilam includes tilam/io/ \\(app/cli/main.cpp\\) but does not link tilam::io"
-    "pcl_in_tilam|tilam links tilam::pcl: only tilam-bench-peers")
+    "pcl_in_tilam|tilam links tilam::pcl: only tilam-bench-peers"
+    "qt_in_inspector|tilam_inspector links Qt5::Widgets: inspector must start and run without Qt")
   string(REPLACE "|" ";" parts "${case_and_message}")
   list(GET parts 0 case)
   list(GET parts 1 expected)

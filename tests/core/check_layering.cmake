@@ -2,6 +2,7 @@
 #   core/                 : no Qt, VTK or PCL anywhere
 #   io/                   : no Qt, VTK, PCL or OpenCV anywhere (its few libraries are liblzf, libpng, libtiff)
 #   drivers/ headers      : no Qt Widgets, VTK or PCL in public headers
+#   widgets/model/        : no Qt, VTK or PCL anywhere (tilam::inspector, the inspector's model)
 # Usage: cmake -DROOT=<source dir> -P check_layering.cmake
 if(NOT DEFINED ROOT)
   message(FATAL_ERROR "check_layering: pass -DROOT=<source dir>")
@@ -29,6 +30,7 @@ check_files(core "${qt_vtk_pcl}" "core must not include Qt, VTK or PCL")
 set(qt_vtk_pcl_cv "#[ \t]*include[ \t]*[<\"](Q[A-Za-z]|qt|vtk|pcl/|opencv)")
 check_files(io "${qt_vtk_pcl_cv}" "io must not include Qt, VTK, PCL or OpenCV")
 check_files(drivers/include "${widgets_vtk_pcl}" "drivers public headers must not include widgets, VTK or PCL")
+check_files(widgets/model "${qt_vtk_pcl}" "widgets/model must not include Qt, VTK or PCL")
 
 if(violations)
   message(FATAL_ERROR "layering violations:${violations}")

@@ -1,0 +1,1 @@
+#include "tilam/core/result.h"
