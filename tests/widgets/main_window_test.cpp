@@ -11,11 +11,13 @@
 #include <QApplication>
 #include <QDoubleSpinBox>
 #include <QMessageBox>
+#include <QPushButton>
 #include <QSignalSpy>
 #include <QTimer>
 
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/tum.h"
+#include "tilam/widgets/merge_panel.h"
 #include "tilam/widgets/parameters_panel.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
@@ -296,6 +298,35 @@ TEST_F(MainWindowTest, FailedExportSaysWhyAndKeepsTheExistingFile) {
   std::string line;
   std::getline(in, line);
   EXPECT_EQ(line, "1 2 3");
+}
+
+// The Merge panel shows what the model decides: its buttons follow MergeSession::controls, its label the
+// session's text.
+TEST_F(MainWindowTest, MergePanelFollowsTheModel) {
+  auto* panel = window_->findChild<MergePanel*>();
+  ASSERT_NE(panel, nullptr);
+  const auto button = [&](const char* text) -> QPushButton* {
+    for (QPushButton* b : panel->findChildren<QPushButton*>())
+      if (b->text() == QLatin1String(text)) return b;
+    ADD_FAILURE() << "no button " << text;
+    return nullptr;
+  };
+  const auto expectControls = [&](const inspector::MergeControls& c) {
+    EXPECT_EQ(button("Next scan into the map")->isEnabled(), c.propose);
+    EXPECT_EQ(button("Merge scan into target")->isEnabled(), c.propose);
+    EXPECT_EQ(button("Accept")->isEnabled(), c.accept);
+    EXPECT_EQ(button("Reject")->isEnabled(), c.reject);
+    EXPECT_EQ(button("Undo last merge")->isEnabled(), c.undo);
+    EXPECT_EQ(panel->statusText().toStdString(), window_->model().merge().statusText());
+  };
+  expectControls(inspector::MergeControls{});
+  ASSERT_TRUE(openSession());
+  expectControls({true, false, false, false});
+  ASSERT_TRUE(runTask([&] { window_->mergeNextScan(); }));
+  expectControls({false, true, true, false});
+  ASSERT_TRUE(acceptUnforced());
+  expectControls({true, false, false, true});
+  EXPECT_EQ(panel->statusText(), QStringLiteral("Scan 1 merged. 2 scans in the map."));
 }
 
 TEST_F(MainWindowTest, MergesAnyScanOntoAnotherScan) {

@@ -1,7 +1,5 @@
 #include "tilam/widgets/main_window.h"
 
-#include <algorithm>
-
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
