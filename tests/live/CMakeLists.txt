@@ -2,3 +2,28 @@ tilam_add_test(live_tests
   SOURCES base64_test.cpp foxglove_protocol_test.cpp live_server_test.cpp raw_websocket.cpp
   LIBS tilam::live nlohmann_json::nlohmann_json
   LABELS live)
+
+# Our own client of a live robot (LiveClient + the foxglove decoders), run by robot_live_test.sh beside the npm one.
+add_executable(live_probe live_probe.cpp)
+tilam_target_defaults(live_probe)
+target_link_libraries(live_probe PRIVATE tilam::live tilam::foxglove nlohmann_json::nlohmann_json)
+
+# The npm conformance client (@foxglove/ws-protocol, locked in conformance/package-lock.json), installed into the
+# build tree by a fixture test; its own unit tests of the value checks.
+set(TILAM_NODE_DIR ${CMAKE_CURRENT_BINARY_DIR}/conformance-node)
+add_test(NAME live.npm_client_install COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/conformance/install.sh ${TILAM_NODE_DIR})
+set_tests_properties(live.npm_client_install PROPERTIES FIXTURES_SETUP live_npm LABELS live TIMEOUT 300)
+add_test(NAME live.npm_value_checks COMMAND node --test ${TILAM_NODE_DIR}/check.test.mjs)
+set_tests_properties(live.npm_value_checks PROPERTIES FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 120)
+
+# tilam-robot --sim end to end: the npm client and ours at the same time, the final state against the batch run
+# on the recording, token refusals, clean SIGTERM (robot_live_test.sh); SIGKILL mid-run (robot_kill_test.sh).
+add_test(NAME live.robot_streams_to_the_npm_client_and_ours
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_live_test.sh $<TARGET_FILE:tilam-robot> $<TARGET_FILE:tilam>
+                 ${TILAM_NODE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/robot-live $<TARGET_FILE:live_probe>)
+set_tests_properties(live.robot_streams_to_the_npm_client_and_ours PROPERTIES
+                     FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 900)
+add_test(NAME live.robot_killed_mid_run_leaves_a_valid_session
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_kill_test.sh $<TARGET_FILE:tilam-robot> $<TARGET_FILE:tilam>
+                 ${CMAKE_CURRENT_BINARY_DIR}/robot-kill)
+set_tests_properties(live.robot_killed_mid_run_leaves_a_valid_session PROPERTIES LABELS live TIMEOUT 900)
