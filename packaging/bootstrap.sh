@@ -15,6 +15,7 @@ packages=(
   libopencv-dev  # the tests' independent decoder of the terrain PNGs and TIFF
   qtbase5-dev libqt5serialport5-dev libqt5websockets5-dev libqt5charts5-dev
   libprotobuf-dev protobuf-compiler
+  libwebsocketpp-dev libasio-dev  # the live server and client (Qt 5's WebSocket server cannot negotiate a subprotocol)
   libgtest-dev libgmock-dev
   # peers measured by `tilam bench registration` (Open3D through its Python package)
   python3 python3-open3d
