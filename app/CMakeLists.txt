@@ -60,5 +60,6 @@ install(PROGRAMS bench_peers/open3d_registration.py DESTINATION ${CMAKE_INSTALL_
 add_executable(tilam-robot robot/main.cpp robot/live_publisher.cpp)
 tilam_target_defaults(tilam-robot)
 target_link_libraries(tilam-robot PRIVATE tilam::core tilam::io tilam::drivers tilam::live tilam::foxglove
+                                          tilam::inspector
                                           tilam_cli_common CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS tilam-robot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -9,5 +9,5 @@ set(CPACK_DEBIAN_PACKAGE_SECTION "science")
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)  # runtime library dependencies from dpkg-shlibdeps
 set(CPACK_PACKAGE_DESCRIPTION
-    "Command line (tilam) and desktop application (tilam-inspector) for terrain-inclination-aided 3D localization and mapping of stop-scan-go ground robots.")
+    "Command line (tilam), desktop application (tilam-inspector) and robot daemon with a live Foxglove WebSocket stream (tilam-robot) for terrain-inclination-aided 3D localization and mapping of stop-scan-go ground robots.")
 include(CPack)

@@ -19,4 +19,4 @@ packaging/fuzz.sh  # every reader of outside bytes under libFuzzer, ASan and UBS
 (cd build/ci && cpack -G DEB)
 deb=$(ls build/ci/tilam_*.deb)
 echo "package: ${deb}"
-dpkg-deb --contents "${deb}" | grep -E 'usr/bin/tilam(-inspector)?$'
+dpkg-deb --contents "${deb}" | grep -E 'usr/bin/tilam(-inspector|-robot)?$'

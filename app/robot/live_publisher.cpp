@@ -7,6 +7,8 @@
 #include "tilam/core/terrain/terrain_mesh.h"
 #include "tilam/foxglove/messages.h"
 #include "tilam/foxglove/schemas.h"
+#include "tilam/inspector/scene.h"
+#include "tilam/io/terrain_store.h"
 
 namespace tilam::robot {
 namespace {
@@ -14,7 +16,6 @@ namespace {
 constexpr const char* kWorldFrame = "world";
 constexpr const char* kBaseFrame = "base_link";
 constexpr const char* kLaserFrame = "laser";
-constexpr double kSlopeColorMaxDeg = 20.0;  // as the inspector's terrain view and the exported slope image
 
 live::ChannelSpec protobufChannel(const std::string& topic, const std::string& schema_name) {
   Result<std::string> schema = foxglove::fileDescriptorSet(schema_name);
@@ -32,12 +33,10 @@ nlohmann::json numberProperties(std::initializer_list<const char*> names) {
   return properties;
 }
 
-// Viridis-like ramp from flat (dark blue) to kSlopeColorMaxDeg (yellow).
+// The inspector's slope colours: its ramp over 0..kSlopeColorScaleMaxDeg, a little transparent.
 Eigen::Vector4f slopeColor(double slope_deg) {
-  const float t = static_cast<float>(std::clamp(slope_deg / kSlopeColorMaxDeg, 0.0, 1.0));
-  const Eigen::Vector3f a(0.267f, 0.005f, 0.329f), b(0.128f, 0.567f, 0.551f), c(0.993f, 0.906f, 0.144f);
-  const Eigen::Vector3f rgb = t < 0.5f ? a + (b - a) * (2.0f * t) : b + (c - b) * (2.0f * t - 1.0f);
-  return Eigen::Vector4f(rgb.x(), rgb.y(), rgb.z(), 0.85f);
+  const inspector::Rgb c = inspector::palette::ramp(slope_deg / kSlopeColorScaleMaxDeg);
+  return Eigen::Vector4f(c.r / 255.0f, c.g / 255.0f, c.b / 255.0f, 0.85f);
 }
 
 }  // namespace
@@ -72,7 +71,10 @@ LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& ma
                                               {"scans_used", {{"type", "integer"}}},
                                               {"scans_merged", {{"type", "integer"}}},
                                               {"map_points", {{"type", "integer"}}},
-                                              {"last_registration", {{"type", "object"}}}}}}),
+                                              {"last_registration", {{"type", "object"}}},
+                                              {"clients", {{"type", "array"}}},
+                                              {"refused_connections", {{"type", "integer"}}},
+                                              {"protocol_errors", {{"type", "integer"}}}}}}),
                                latched);
 }
 
@@ -144,6 +146,18 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
                       {"scans_used", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.used; })},
                       {"scans_merged", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.merged; })},
                       {"map_points", state == "finished" ? r.map_W.size() : pipeline.map().size()}};
+  // The live link as the server sees it: what each client got, lost and has waiting.
+  const live::LiveServerStats stats = server_.stats();
+  j["clients"] = nlohmann::json::array();
+  for (const live::LiveServerClientStats& c : stats.clients)
+    j["clients"].push_back({{"address", c.address},
+                            {"subscriptions", c.subscriptions},
+                            {"messages_sent", c.messages_sent},
+                            {"messages_dropped", c.messages_dropped},
+                            {"buffered_bytes", c.buffered_bytes},
+                            {"max_buffered_bytes", c.max_buffered_bytes}});
+  j["refused_connections"] = stats.refused_connections;
+  j["protocol_errors"] = stats.protocol_errors;
   for (auto it = r.scans.rbegin(); it != r.scans.rend(); ++it) {
     if (!it->registration) continue;
     const RegistrationResult& reg = *it->registration;

@@ -67,6 +67,7 @@ struct Options {
   bool force = false;
   std::string method = "tilam";
   bool exit_when_done = false;
+  double client_buffer_mib = 8.0;
 };
 
 int run(const Options& o) {
@@ -78,6 +79,9 @@ int run(const Options& o) {
   server_settings.host = listen->first;
   server_settings.port = listen->second;
   server_settings.token = o.token;
+  if (!(o.client_buffer_mib > 0.0) || !(o.client_buffer_mib <= 4096.0))
+    return failure("--client-buffer-mib must be in (0, 4096]");
+  server_settings.max_buffered_bytes_per_client = static_cast<std::size_t>(o.client_buffer_mib * 1024.0 * 1024.0);
   if (Status s = server_settings.validate(); !s) return failure(s.message());
   PipelineSettings settings;
   if (Status s = fromString(o.method, settings.method); !s) return failure("--method: " + s.message());
@@ -234,6 +238,9 @@ int main(int argc, char** argv) {
                  "Record the session into this directory as it runs (a valid session at "
                  "every moment: each scan is written whole)");
   app.add_flag("--force", o.force, "Replace an existing session directory given to --record");
+  app.add_option("--client-buffer-mib", o.client_buffer_mib,
+                 "Unsent data the server keeps per client before it drops that client's stale frames (MiB)")
+      ->capture_default_str();
   app.add_flag("--exit-when-done", o.exit_when_done, "Exit when the run ends instead of serving its final state");
   app.footer("Exit codes: 0 after a clean shutdown (SIGINT, SIGTERM), 1 failure, 2 usage error.");
   int exit_code = cli::kExitOk;

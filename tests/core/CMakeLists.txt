@@ -45,8 +45,8 @@ set_tests_properties(Layering.CheckRejectsVtkInInspectorModel PROPERTIES
 
 # The link graph is the architecture: every target links exactly the layers it includes, downwards only, and
 # the command line links no Qt, VTK, PCL or OpenCV. The graph is generated from the real targets.
-set(graph_targets tilam_core tilam_io tilam_drivers tilam_inspector tilam_widgets tilam tilam-inspector
-                  tilam-bench-peers)
+set(graph_targets tilam_core tilam_io tilam_drivers tilam_live tilam_foxglove tilam_inspector tilam_widgets tilam
+                  tilam-inspector tilam-bench-peers tilam-robot)
 set(graph "set(TARGETS ${graph_targets})\n")
 foreach(t IN LISTS graph_targets)
   get_target_property(dir ${t} SOURCE_DIR)
@@ -92,6 +92,10 @@ endforeach()
 add_test(NAME Layering.TilamLoadsNoPclVtkQtOpenCv
   COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:tilam> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)
+add_test(NAME Layering.TilamRobotLoadsNoPclVtkQtOpenCv
+  COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:tilam-robot> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)
+set_tests_properties(Layering.TilamRobotLoadsNoPclVtkQtOpenCv PROPERTIES LABELS core)
 add_test(NAME Layering.BinaryCheckRejectsPclInBenchPeers
   COMMAND ${CMAKE_COMMAND} -DBINARY=$<TARGET_FILE:tilam-bench-peers> -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_binary.cmake)

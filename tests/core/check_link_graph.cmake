@@ -1,8 +1,9 @@
 # Fails when the link graph is not the architecture (docs/architecture.md §Link graph):
 #   - each library and executable links exactly the TILAM layers it includes: a `#include "tilam/io/..."` in
 #     its folders needs tilam::io among its direct links, and a direct link to tilam::io needs such an include;
-#   - links point down the layers only (app -> widgets -> inspector -> drivers -> io -> core);
-#   - core, io, drivers and inspector (the inspector's model, widgets/model) link no Qt, VTK, PCL or OpenCV; the
+#   - links point down the layers only (app -> widgets -> inspector -> drivers, live, foxglove -> io -> core);
+#   - core, io, drivers, live, foxglove and inspector (the inspector's model, widgets/model) link no Qt, VTK, PCL
+#     or OpenCV; the
 #     `tilam` executable links no widgets, Qt, VTK or PCL; only tilam-bench-peers links PCL (tilam::pcl).
 # Usage: cmake -DROOT=<source dir> -DGRAPH=<link_graph.cmake> -P check_link_graph.cmake
 # GRAPH sets TARGETS and, per target T, T_DIRS (folders relative to ROOT) and T_LINKS (its LINK_LIBRARIES);
@@ -13,10 +14,12 @@ if(NOT DEFINED ROOT OR NOT DEFINED GRAPH)
 endif()
 include("${GRAPH}")
 
-set(layers core io drivers inspector widgets)
+set(layers core io drivers live foxglove inspector widgets)
 set(rank_core 0)
 set(rank_io 1)
 set(rank_drivers 2)
+set(rank_live 2)  # drivers/live and drivers/foxglove: beside tilam::drivers, linking none of it
+set(rank_foxglove 2)
 set(rank_inspector 3)
 set(rank_widgets 4)
 set(rank_app 5)
@@ -29,7 +32,8 @@ function(layer_of name out)
       set(result "${l}")
     endif()
   endforeach()
-  if(name STREQUAL "tilam" OR name STREQUAL "tilam-inspector" OR name STREQUAL "tilam-bench-peers")
+  if(name STREQUAL "tilam" OR name STREQUAL "tilam-inspector" OR name STREQUAL "tilam-bench-peers" OR
+     name STREQUAL "tilam-robot")
     set(result app)
   endif()
   set(${out} "${result}" PARENT_SCOPE)
@@ -71,7 +75,8 @@ foreach(target IN LISTS TARGETS)
         set(violations "${violations}\n  ${target} links ${lib}, which is not below it (${own})")
       endif()
     endif()
-    if(own STREQUAL "core" OR own STREQUAL "io" OR own STREQUAL "drivers" OR own STREQUAL "inspector"
+    if(own STREQUAL "core" OR own STREQUAL "io" OR own STREQUAL "drivers" OR own STREQUAL "live" OR
+       own STREQUAL "foxglove" OR own STREQUAL "inspector"
        OR target STREQUAL "tilam")
       if(lib MATCHES "^(Qt5::|VTK::|tilam::pcl$|pcl_|vtk|opencv_)")
         set(violations "${violations}\n  ${target} links ${lib}: ${own} must start and run without Qt, VTK, PCL or OpenCV")

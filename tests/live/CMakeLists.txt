@@ -27,3 +27,8 @@ add_test(NAME live.robot_killed_mid_run_leaves_a_valid_session
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_kill_test.sh $<TARGET_FILE:tilam-robot> $<TARGET_FILE:tilam>
                  ${CMAKE_CURRENT_BINARY_DIR}/robot-kill)
 set_tests_properties(live.robot_killed_mid_run_leaves_a_valid_session PROPERTIES LABELS live TIMEOUT 900)
+add_test(NAME live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_one
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_load_test.sh $<TARGET_FILE:tilam-robot> ${TILAM_NODE_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/robot-load $<TARGET_FILE:live_probe>)
+set_tests_properties(live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_one PROPERTIES
+                     FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 900)

@@ -3,6 +3,7 @@
 // tilam::foxglove, and stops once /tilam/status says the run reached --until-state.
 //
 //   live_probe --url ws://127.0.0.1:PORT [--token T] --until-state finished --timeout-s S --out summary.json
+//              [--status-out status.json]   (the last /tilam/status message as it came)
 //
 // Exit 0 when the state was reached and every message decoded; 1 on a decoding error; 2 on timeout.
 #include <atomic>
@@ -63,7 +64,7 @@ std::string decodeProblem(const live::Channel& channel, std::string_view payload
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url, token, until_state = "finished", out;
+  std::string url, token, until_state = "finished", out, status_out;
   double timeout_s = 60.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
@@ -96,7 +97,7 @@ int main(int argc, char** argv) {
   std::mutex mutex;
   std::map<std::string, TopicSummary> topics;
   std::atomic<bool> reached{false};
-  std::string last_state;
+  std::string last_state, last_status;
   live::LiveClient::Callbacks callbacks;
   callbacks.on_message = [&](const live::Channel& channel, std::uint64_t, std::string_view payload) {
     std::lock_guard<std::mutex> lock(mutex);
@@ -105,6 +106,7 @@ int main(int argc, char** argv) {
     const std::string problem = decodeProblem(channel, payload, t);
     if (!problem.empty() && t.decode_errors++ == 0) t.first_error = problem;
     if (channel.spec.topic == "/tilam/status" && problem.empty()) {
+      last_status = std::string(payload);
       last_state = nlohmann::json::parse(payload).value("state", "");
       if (last_state == until_state) reached = true;
     }
@@ -130,6 +132,10 @@ int main(int argc, char** argv) {
     decode_errors = decode_errors || t.decode_errors > 0;
   }
   if (!out.empty()) std::ofstream(out) << summary.dump(2) << "\n";
+  if (!status_out.empty()) {
+    std::lock_guard<std::mutex> lock(mutex);
+    std::ofstream(status_out) << last_status << "\n";
+  }
   if (decode_errors) {
     std::cerr << "live_probe: messages that do not decode: " << summary.dump() << "\n";
     return 1;

@@ -25,7 +25,7 @@ if [ "$(cd "$dest" && pwd -P)" = "$(cd "$src" && pwd -P)" ]; then
   echo "install.sh: $dest is the source directory; give a directory in the build tree" >&2
   exit 64
 fi
-cp "$src/conformance.mjs" "$src/check.mjs" "$src/check.test.mjs" "$src/robot_checks.mjs" "$dest/"
+cp "$src/conformance.mjs" "$src/check.mjs" "$src/check.test.mjs" "$src/robot_checks.mjs" "$src/stalled_client.mjs" "$dest/"
 if [ -d "$dest/node_modules" ] && cmp -s "$src/package-lock.json" "$dest/package-lock.json"; then
   echo "install.sh: $dest already installed from this package-lock.json"
   exit 0

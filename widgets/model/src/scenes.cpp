@@ -8,6 +8,7 @@
 #include "tilam/core/rotation.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
+#include "tilam/core/terrain/terrain_mesh.h"
 #include "tilam/io/terrain_store.h"
 
 namespace tilam::inspector {
@@ -92,43 +93,12 @@ MarkerLayer markerLayer(const std::vector<Marker>& markers) {
   return layer;
 }
 
-SurfaceLayer surfaceOf(const SurfaceTerrainModel& model) {
-  const SurfaceTerrainGrid& grid = model.grid();
-  const std::vector<double> slopes = model.nodeSlopesDeg();
+// The terrain model as a surface coloured by slope (core's terrainMesh, shared with tilam-robot's stream).
+SurfaceLayer surfaceOf(const TerrainMesh& mesh) {
   SurfaceLayer layer;
-  layer.vertices.reserve(grid.size());
-  for (int j = 0; j < grid.ny; ++j) {
-    for (int i = 0; i < grid.nx; ++i) {
-      const Eigen::Vector2d xy = grid.nodePosition(i, j);
-      layer.vertices.emplace_back(xy.x(), xy.y(), grid.height_m[grid.index(i, j)]);
-      layer.values.push_back(slopes[grid.index(i, j)]);
-    }
-  }
-  const auto covered = [&](int i, int j) { return grid.state[grid.index(i, j)] != TerrainNodeState::Uncovered; };
-  for (int j = 0; j + 1 < grid.ny; ++j) {
-    for (int i = 0; i + 1 < grid.nx; ++i) {
-      if (!covered(i, j) || !covered(i + 1, j) || !covered(i, j + 1) || !covered(i + 1, j + 1)) continue;
-      const int a = static_cast<int>(grid.index(i, j)), b = static_cast<int>(grid.index(i + 1, j));
-      const int c = static_cast<int>(grid.index(i + 1, j + 1)), d = static_cast<int>(grid.index(i, j + 1));
-      layer.triangles.push_back({a, b, c});
-      layer.triangles.push_back({a, c, d});
-    }
-  }
-  return layer;
-}
-
-SurfaceLayer surfaceOf(const PaperTerrainModel& model) {
-  SurfaceLayer layer;
-  for (const PaperTriangle& t : model.triangles()) {
-    const Eigen::Vector3d n = (t.A_W - t.B_W).cross(t.C_W - t.B_W);
-    const double slope_deg = n.norm() > 0.0 ? std::acos(std::min(1.0, std::abs(n.z()) / n.norm())) * kRadToDeg : 0.0;
-    const int base = static_cast<int>(layer.vertices.size());
-    for (const Eigen::Vector3d* v : {&t.A_W, &t.B_W, &t.C_W}) {
-      layer.vertices.push_back(*v);
-      layer.values.push_back(slope_deg);
-    }
-    layer.triangles.push_back({base, base + 1, base + 2});
-  }
+  layer.vertices = mesh.vertices_W;
+  layer.triangles = mesh.triangles;
+  layer.values = mesh.slope_deg;
   return layer;
 }
 
@@ -190,7 +160,7 @@ Scene scanScene(const PointCloud& scan_W, int scan_index, ColorMode mode, const 
 
 Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path) {
   Scene scene;
-  SurfaceLayer surface = snapshot.surface ? surfaceOf(*snapshot.surface) : surfaceOf(*snapshot.paper);
+  SurfaceLayer surface = surfaceOf(snapshot.surface ? terrainMesh(*snapshot.surface) : terrainMesh(*snapshot.paper));
   surface.name = "terrain";
   surface.legend = "terrain model";
   surface.value_title = "slope (deg)";
