@@ -22,6 +22,16 @@ foreach(name IN LISTS TILAM_FUZZ_TARGETS)
   target_link_options(fuzz_${name} PRIVATE -fsanitize=fuzzer)
 endforeach()
 
+# foxglove_client: the Foxglove WebSocket decoders of tilam::live (client and server messages). Only the codec's
+# sources are compiled in: the rest of tilam::live (websocketpp) and drivers/ are not part of the fuzz build.
+add_executable(fuzz_foxglove_client fuzz_foxglove_client.cpp ${PROJECT_SOURCE_DIR}/drivers/live/src/base64.cpp
+                                    ${PROJECT_SOURCE_DIR}/drivers/live/src/foxglove_protocol.cpp)
+tilam_target_defaults(fuzz_foxglove_client)
+target_include_directories(fuzz_foxglove_client PRIVATE ${PROJECT_SOURCE_DIR}/drivers/live/include)
+target_link_libraries(fuzz_foxglove_client PRIVATE tilam::core nlohmann_json::nlohmann_json)
+target_link_options(fuzz_foxglove_client PRIVATE -fsanitize=fuzzer)
+list(APPEND TILAM_FUZZ_TARGETS foxglove_client)
+
 add_custom_target(fuzz_targets)
 list(TRANSFORM TILAM_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE fuzz_executables)
 add_dependencies(fuzz_targets ${fuzz_executables})

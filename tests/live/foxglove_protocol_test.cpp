@@ -198,6 +198,7 @@ std::string serverBinaryError(std::string_view bytes) {
 
 TEST(FoxgloveProtocol, ClientTextErrorsNameThePlace) {
   EXPECT_EQ(clientError("{\"op\":"), "invalid JSON at byte 6 of 6");
+  EXPECT_EQ(clientError(R"({"op":1e400})"), "invalid JSON: a number out of range (beyond a double)");  // fuzz
   EXPECT_EQ(clientError("[1]"), "expected a JSON object, found array");
   EXPECT_EQ(clientError("{}"), "missing field 'op'");
   EXPECT_EQ(clientError(R"({"op":3})"), "op: expected a string, found an integer");

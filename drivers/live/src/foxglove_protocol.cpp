@@ -101,6 +101,10 @@ Result<json> parseObject(std::string_view text) {
     // e.byte counts from 1 (the character it stopped at); offsets here count from 0.
     return Error("invalid JSON at byte " + std::to_string(e.byte == 0 ? 0 : e.byte - 1) + " of " +
                  std::to_string(text.size()));
+  } catch (const json::out_of_range&) {
+    return Error("invalid JSON: a number out of range (beyond a double)");
+  } catch (const json::exception&) {
+    return Error("invalid JSON");
   }
   if (!j.is_object()) return Error(std::string("expected a JSON object, found ") + typeName(j));
   return j;
