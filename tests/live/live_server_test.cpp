@@ -179,6 +179,10 @@ TEST(LiveServer, ClientReceivesExactPayloadsOfItsTopicsOnly) {
   const auto stats = client.client().stats();
   EXPECT_EQ(stats.state, LinkState::Connected);
   EXPECT_EQ(stats.topics.at("/a").messages, sent.size());
+  std::uint64_t bytes = 0;
+  for (const auto& p : sent) bytes += p.size();
+  EXPECT_EQ(stats.topics.at("/a").bytes, bytes);
+  EXPECT_GT(stats.topics.at("/a").rate_hz, 0.0);  // all received within the rate window
   EXPECT_EQ(stats.topics.count("/b"), 0u);
   EXPECT_EQ(server->stats().clients.at(0).messages_dropped, 0u);
 }
@@ -501,6 +505,34 @@ TEST(LiveServer, StopClosesClientsWithGoingAway) {
   EXPECT_EQ(raw->readUntilClose(), 1001);
   stopper.join();
   server->stop();  // idempotent
+}
+
+TEST(LiveClient, KeepsRetryingWhileNoServerListensAndCallsFailAtOnce) {
+  std::uint16_t port = 0;
+  {
+    auto gone = startServer();
+    ASSERT_TRUE(gone);
+    port = gone->port();
+  }
+  RecordingClient client(port);
+  ASSERT_TRUE(waitUntil([&] {
+    int failures = 0;
+    for (const auto& message : client.linkMessages()) failures += message.rfind("connection failed: ", 0) == 0;
+    return failures >= 3;
+  }));
+  EXPECT_NE(client.client().stats().state, LinkState::Connected);
+  const auto call = callAndWait(client.client(), "/echo", "{}");
+  ASSERT_FALSE(call);
+  EXPECT_EQ(call.message(), "service '/echo': not connected");
+}
+
+TEST(LiveClientSettings, ValidateNamesTheBadField) {
+  LiveClientSettings settings;
+  settings.reconnect_max_s = 0.1;
+  EXPECT_EQ(settings.validate().message(), "reconnect_max_s: must be >= reconnect_initial_s");
+  settings = {};
+  settings.port = 0;
+  EXPECT_EQ(LiveClient::start(settings, {}).message(), "port: 0 is not a port to connect to");
 }
 
 TEST(LiveServer, BroadcastStatusReachesClients) {

@@ -167,7 +167,11 @@ struct LiveClient::Impl {
     std::vector<Subscription> subscribe;
     for (const Channel& c : advertise.channels) {
       channels[c.id] = c;
-      if (!wanted(c.spec.topic)) continue;
+      // A channel may be advertised twice (added while this client connected); spec, Subscribe: "A client may
+      // only have one subscription for each channel at a time".
+      const bool subscribed = std::any_of(subscriptions.begin(), subscriptions.end(),
+                                          [&](const auto& entry) { return entry.second == c.id; });
+      if (subscribed || !wanted(c.spec.topic)) continue;
       const std::uint32_t id = next_subscription++;
       subscriptions[id] = c.id;
       subscribe.push_back({id, c.id});

@@ -119,7 +119,8 @@ class LiveServer {
   /// A snapshot of the clients and counters; thread-safe.
   LiveServerStats stats() const;
 
-  /// Closes every connection with 1001 (going away) and joins the server thread. Idempotent.
+  /// Closes every connection with 1001 (going away), waiting at most 0.5 s for the close handshakes, and joins
+  /// the server thread. Idempotent; not from a service handler or the event callback.
   void stop();
 
  private:
