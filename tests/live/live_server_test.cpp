@@ -464,6 +464,15 @@ TEST(LiveServer, SlowClientLosesStaleFramesWhileOthersKeepTheirRate) {
     server->publish(scan, i, payload);
     ASSERT_TRUE(waitUntil([&] { return healthy.count() == std::size_t(i) + 1; })) << i;
   }
+  const std::string stalled_address = stalled->localAddress();
+  for (const auto& c : server->stats().clients) {
+    if (c.address == stalled_address) {
+      EXPECT_GT(c.messages_dropped, 0u);
+    } else {
+      EXPECT_EQ(c.messages_dropped, 0u) << "the healthy client";
+      EXPECT_EQ(c.messages_sent, std::uint64_t(kPaced));
+    }
+  }
   // A burst: publish returns for every message whatever the stalled client does.
   constexpr int kBurst = 1000;
   int returned = 0;
@@ -477,7 +486,6 @@ TEST(LiveServer, SlowClientLosesStaleFramesWhileOthersKeepTheirRate) {
 
   const auto stats = server->stats();
   ASSERT_EQ(stats.clients.size(), 2u);
-  const std::string stalled_address = stalled->localAddress();
   bool seen_stalled = false;
   for (const auto& c : stats.clients) {
     if (c.address == stalled_address) {
