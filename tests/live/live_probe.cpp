@@ -78,6 +78,8 @@ int main(int argc, char** argv) {
       timeout_s = std::stod(value);
     else if (key == "--out")
       out = value;
+    else if (key == "--status-out")
+      status_out = value;
     else {
       std::cerr << "live_probe: unknown option " << key << "\n";
       return 1;

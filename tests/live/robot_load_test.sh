@@ -84,7 +84,7 @@ if (stalled) {
   if (!(stalled.max_buffered_bytes <= bound)) problems.push(`the stalled client's buffer reached ${stalled.max_buffered_bytes} bytes (bound ${bound})`);
 }
 console.log(`robot peak RSS ${(peakKb / 1024).toFixed(0)} MiB`);
-if (!(peakKb < 1024 * 1024)) problems.push(`the robot's resident memory peaked at ${peakKb} kB (bound 1 GiB)`);
+if (!(peakKb < 256 * 1024)) problems.push(`the robot's resident memory peaked at ${peakKb} kB (bound 256 MiB)`);
 if (problems.length) { console.error(problems.join("\n")); process.exit(1); }
 JS
 echo "robot_load_test: passed"
