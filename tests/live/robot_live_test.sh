@@ -8,31 +8,11 @@
 #   NODE_DIR: where tests/live/conformance/install.sh installed the npm client; PROBE: our C++ client.
 set -euo pipefail
 robot=$1 tilam=$2 node_dir=$3 out=$4 probe=${5:-}
-rm -rf "$out"
-mkdir -p "$out"
+name=robot_live_test
 token="live-test-$$-$RANDOM"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done; }
-trap cleanup EXIT
-fail() { echo "robot_live_test: $*" >&2; echo "--- robot.log" >&2; cat "$out/robot.log" >&2 || true; exit 1; }
+source "$(dirname "${BASH_SOURCE[0]}")/robot_test_lib.sh"
 
-# Waits up to $2 seconds for the pattern $1 in robot.log.
-wait_for_log() {
-  local deadline=$((SECONDS + $2))
-  until grep -q -- "$1" "$out/robot.log" 2>/dev/null; do
-    kill -0 "${pids[0]}" 2>/dev/null || fail "the robot exited while waiting for '$1'"
-    [ $SECONDS -lt $deadline ] || fail "no '$1' within $2 s"
-    sleep 0.2
-  done
-}
-
-"$robot" --sim --scenario paper --seed 3 --speed 25 --listen 127.0.0.1:0 --token "$token" \
-  --record "$out/session" 2>"$out/robot.log" &
-pids+=($!)
-wait_for_log "serving ws://" 120
-port=$(sed -n 's|.*serving ws://127\.0\.0\.1:\([0-9]*\).*|\1|p' "$out/robot.log" | head -1)
-[ -n "$port" ] || fail "no port in the robot's log"
-url="ws://127.0.0.1:$port"
+start_robot --sim --scenario paper --seed 3 --speed 25 --token "$token" --record "$out/session"
 grep -q -- "$token" "$out/robot.log" && fail "the token appears in the robot's log"
 
 # Refused without the right token (HTTP 401 at the handshake).

@@ -8,29 +8,13 @@
 # Usage: robot_load_test.sh TILAM_ROBOT NODE_DIR OUT_DIR PROBE
 set -euo pipefail
 robot=$1 node_dir=$2 out=$3 probe=$4
-rm -rf "$out"
-mkdir -p "$out"
-pids=()
-cleanup() { for p in "${pids[@]}"; do kill -9 "$p" 2>/dev/null || true; done; }
-trap cleanup EXIT
-fail() { echo "robot_load_test: $*" >&2; echo "--- robot.log" >&2; cat "$out/robot.log" >&2 || true; exit 1; }
-wait_for_log() {
-  local deadline=$((SECONDS + $2))
-  until grep -q -- "$1" "$out/robot.log" 2>/dev/null; do
-    kill -0 "${pids[0]}" 2>/dev/null || fail "the robot exited while waiting for '$1'"
-    [ $SECONDS -lt $deadline ] || fail "no '$1' within $2 s"
-    sleep 0.2
-  done
-}
+name=robot_load_test
+source "$(dirname "${BASH_SOURCE[0]}")/robot_test_lib.sh"
 
 # A 1 MiB client buffer, so that the stalled client reaches it within the run (loopback's socket buffers hold
 # several MiB more before the server's buffer even grows).
-"$robot" --sim --scenario paper --seed 7 --speed 10 --listen 127.0.0.1:0 --client-buffer-mib 1 2>"$out/robot.log" &
-pids+=($!)
+start_robot --sim --scenario paper --seed 7 --speed 10 --client-buffer-mib 1
 robot_pid=${pids[0]}
-wait_for_log "serving ws://" 120
-port=$(sed -n 's|.*serving ws://127\.0\.0\.1:\([0-9]*\).*|\1|p' "$out/robot.log" | head -1)
-url="ws://127.0.0.1:$port"
 
 node "$node_dir/stalled_client.mjs" --url "$url" --seconds 400 >"$out/stalled.txt" 2>&1 &
 pids+=($!)
