@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "file_util.h"
+#include "json_document.h"
 #include "tilam/core/format.h"
 #include "tilam/core/rotation.h"
 #include "tilam/io/atomic_file.h"
@@ -30,24 +31,51 @@ json statsJson(const ErrorStats& s) {
 
 json vectorJson(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
+// The top three rows of T, row-major: 12 numbers with round-trip precision (the reader rebuilds T exactly).
+json poseJson(const Eigen::Isometry3d& T) {
+  json a = json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) a.push_back(T.matrix()(r, c));
+  return a;
+}
+
 double mean(const std::vector<double>& v) {
   double sum = 0.0;
   for (double x : v) sum += x;
   return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
 }
 
+json informationJson(const Eigen::Matrix<double, 6, 6>& m) {
+  json a = json::array();
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < 6; ++c) a.push_back(m(r, c));
+  return a;
+}
+
 json scanJson(const ScanOutcome& s) {
   json j = {{"index", s.scan_index}, {"t_s", s.t_s}, {"used", s.used}, {"points", s.num_points}};
+  j["odometry_distance_m"] = s.odometry_distance_m;
+  // Version 2: what the inspector's views need to show a stored run (readRunResults).
+  j["T_W_B_prior"] = poseJson(s.T_W_B_prior);
+  j["T_W_B"] = poseJson(s.T_W_B);
   if (!s.used) {
-    j["odometry_distance_m"] = s.odometry_distance_m;
+    j["merged"] = s.merged;
     return j;
   }
-  j["odometry_distance_m"] = s.odometry_distance_m;
   j["ground_points"] = s.num_ground;
   j["non_ground_points"] = s.num_non_ground;
   if (s.ground_score) {
     j["ground_precision"] = s.ground_score->precision;
     j["ground_recall"] = s.ground_score->recall;
+    const GroundScore& g = *s.ground_score;
+    j["ground_score"] = {{"true_positive", g.true_positive},
+                         {"false_positive", g.false_positive},
+                         {"false_negative", g.false_negative},
+                         {"true_negative", g.true_negative},
+                         {"scored", g.scored},
+                         {"precision", g.precision},
+                         {"recall", g.recall},
+                         {"f1", g.f1}};
   }
   j["merged"] = s.merged;
   const Eigen::Isometry3d correction = s.T_W_B_prior.inverse() * s.T_W_B;
@@ -64,7 +92,13 @@ json scanJson(const ScanOutcome& s) {
                 {"rms_m", r.rms_m},
                 {"information_ratio", r.information_ratio},
                 {"correction_m", correction.translation().norm()},
-                {"correction_deg", Eigen::AngleAxisd(correction.linear()).angle() * kRadToDeg}};
+                {"correction_deg", Eigen::AngleAxisd(correction.linear()).angle() * kRadToDeg},
+                {"inliers", r.num_inliers},
+                {"final_cost", r.final_cost},
+                {"T_target_source", poseJson(r.T_target_source)},
+                {"information", informationJson(r.information)},
+                {"preprocess_s", r.preprocess_s},
+                {"optimize_s", r.optimize_s}};
   }
   j["seconds"] = {{"ground", s.ground_s}, {"registration", s.registration_s}, {"map", s.map_s}};
   return j;
@@ -93,7 +127,16 @@ std::string formatReportJson(const ProcessReport& r) {
                    {"registration_voxel_m", s.registration.voxel_size_m},
                    {"map_voxel_m", s.map_voxel_m},
                    {"ground_limit_dz_m", s.ground.limit_dz_m},
-                   {"ground_limit_slope", s.ground.limit_slope}};
+                   {"ground_limit_slope", s.ground.limit_slope},
+                   {"method", toString(s.method)},
+                   {"scan_spacing_tolerance", s.scan_spacing_tolerance},
+                   {"terrain_radius_m", s.terrain_radius_m},
+                   {"terrain_voxel_m", s.terrain_voxel_m},
+                   {"registration_target_margin_m", s.registration_target_margin_m},
+                   {"ground_min_run_m", s.ground.min_run_m},
+                   {"ground_gradient_run_m", s.ground.gradient_run_m},
+                   {"ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg},
+                   {"ground_use_scan_lines", s.ground.use_scan_lines}};
   j["scans"] = {{"in_session", r.num_scans}, {"used", r.num_scans_used}};
   j["icp_matches"] = r.num_icp_matches;
   j["icp_accepted"] = r.num_icp_accepted;
@@ -148,6 +191,10 @@ std::string formatReportJson(const ProcessReport& r) {
                          {"ekf_s", i.ekf_s}});
   j["intervals"] = intervals;
   j["map_points"] = r.map_points;
+  json terrain = json::array();
+  for (const TerrainModelRecord& t : r.terrain_models)
+    terrain.push_back({{"scan", t.scan_index}, {"kind", t.kind}, {"build_s", t.build_s}});
+  j["terrain_models"] = terrain;
   return j.dump(2) + "\n";
 }
 
@@ -263,6 +310,251 @@ Status writeRunResults(const fs::path& dir, const PipelineResult& result, const 
   TILAM_RETURN_IF_ERROR(io_detail::installDirectory(*temp, dir, exists));
   remove_temp.release();
   return Status::ok();
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// Reading (readRunResults): report.json is parsed strictly where the views need a value; keys they do not need
+// (the tables, the Markdown's numbers) are not checked.
+
+namespace {
+
+using io_detail::JsonDocument;
+using io_detail::ObjectReader;
+
+Status readPose(const ObjectReader& o, const char* key, Eigen::Isometry3d& T) {
+  double v[12];
+  TILAM_RETURN_IF_ERROR(o.numbers(key, 12, v));
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) m(r, c) = v[4 * r + c];
+  T.matrix() = m;
+  return Status::ok();
+}
+
+Status readSize(const ObjectReader& o, const char* key, std::size_t& out) {
+  std::uint64_t v = 0;
+  TILAM_RETURN_IF_ERROR(o.unsignedInteger(key, v));
+  out = static_cast<std::size_t>(v);
+  return Status::ok();
+}
+
+// The objects of the array `key` of the root.
+Result<std::vector<ObjectReader>> objectArray(const JsonDocument& doc, const char* key) {
+  auto v = doc.member(doc.root(), "", key);
+  if (!v) return v.error();
+  const std::string path = JsonDocument::child("", key);
+  TILAM_RETURN_IF_ERROR(doc.expectArray(**v, path));
+  std::vector<ObjectReader> out;
+  for (std::size_t k = 0; k < (*v)->size(); ++k) {
+    const std::string element = JsonDocument::element(path, k);
+    TILAM_RETURN_IF_ERROR(doc.expectObject((**v)[k], element));
+    out.emplace_back(doc, (**v)[k], element);
+  }
+  return out;
+}
+
+Status readSettings(const ObjectReader& top, PipelineSettings& s) {
+  auto o = top.object("settings");
+  if (!o) return o.error();
+  std::string text;
+  TILAM_RETURN_IF_ERROR(o->string("method", text));
+  if (Status st = fromString(text, s.method); !st) return Error(o->at() + o->childPath("method") + ": " + st.message());
+  TILAM_RETURN_IF_ERROR(o->string("terrain_model", text));
+  if (Status st = fromString(text, s.terrain); !st)
+    return Error(o->at() + o->childPath("terrain_model") + ": " + st.message());
+  TILAM_RETURN_IF_ERROR(o->string("registration_metric", text));
+  if (Status st = fromString(text, s.registration.metric); !st)
+    return Error(o->at() + o->childPath("registration_metric") + ": " + st.message());
+  TILAM_RETURN_IF_ERROR(o->boolean("terrain_update", s.terrain_update));
+  TILAM_RETURN_IF_ERROR(o->number("tilam_spacing_m", s.tilam_spacing_m));
+  TILAM_RETURN_IF_ERROR(o->number("icp_slam_spacing_m", s.icp_slam_spacing_m));
+  TILAM_RETURN_IF_ERROR(o->numbers("initial_position_error_m", 3, s.initial_position_error_m.data()));
+  TILAM_RETURN_IF_ERROR(o->number("registration_voxel_m", s.registration.voxel_size_m));
+  TILAM_RETURN_IF_ERROR(o->number("map_voxel_m", s.map_voxel_m));
+  TILAM_RETURN_IF_ERROR(o->number("scan_spacing_tolerance", s.scan_spacing_tolerance));
+  TILAM_RETURN_IF_ERROR(o->number("terrain_radius_m", s.terrain_radius_m));
+  TILAM_RETURN_IF_ERROR(o->number("terrain_voxel_m", s.terrain_voxel_m));
+  TILAM_RETURN_IF_ERROR(o->number("registration_target_margin_m", s.registration_target_margin_m));
+  TILAM_RETURN_IF_ERROR(o->number("ground_limit_dz_m", s.ground.limit_dz_m));
+  TILAM_RETURN_IF_ERROR(o->number("ground_limit_slope", s.ground.limit_slope));
+  TILAM_RETURN_IF_ERROR(o->number("ground_min_run_m", s.ground.min_run_m));
+  TILAM_RETURN_IF_ERROR(o->number("ground_gradient_run_m", s.ground.gradient_run_m));
+  TILAM_RETURN_IF_ERROR(o->number("ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg));
+  TILAM_RETURN_IF_ERROR(o->boolean("ground_use_scan_lines", s.ground.use_scan_lines));
+  if (Status v = s.validate(); !v) return Error(o->at() + "settings: " + v.message());
+  return Status::ok();
+}
+
+Status readRegistration(const ObjectReader& o, RegistrationResult& r) {
+  TILAM_RETURN_IF_ERROR(o.boolean("accepted", r.accepted));
+  TILAM_RETURN_IF_ERROR(o.string("rejection_reason", r.rejection_reason));
+  TILAM_RETURN_IF_ERROR(o.boolean("converged", r.converged));
+  TILAM_RETURN_IF_ERROR(o.integer("iterations", r.iterations));
+  TILAM_RETURN_IF_ERROR(readSize(o, "source_points", r.num_source_points));
+  TILAM_RETURN_IF_ERROR(readSize(o, "target_points", r.num_target_points));
+  TILAM_RETURN_IF_ERROR(readSize(o, "inliers", r.num_inliers));
+  TILAM_RETURN_IF_ERROR(o.number("inlier_ratio", r.inlier_ratio));
+  TILAM_RETURN_IF_ERROR(o.number("rms_m", r.rms_m));
+  TILAM_RETURN_IF_ERROR(o.number("final_cost", r.final_cost));
+  TILAM_RETURN_IF_ERROR(o.number("information_ratio", r.information_ratio));
+  TILAM_RETURN_IF_ERROR(readPose(o, "T_target_source", r.T_target_source));
+  double info[36];
+  TILAM_RETURN_IF_ERROR(o.numbers("information", 36, info));
+  for (int k = 0; k < 36; ++k) r.information(k / 6, k % 6) = info[k];
+  TILAM_RETURN_IF_ERROR(o.number("preprocess_s", r.preprocess_s));
+  TILAM_RETURN_IF_ERROR(o.number("optimize_s", r.optimize_s));
+  return Status::ok();
+}
+
+Status readScan(const ObjectReader& o, const nlohmann::json& value, ScanOutcome& s) {
+  TILAM_RETURN_IF_ERROR(o.integer("index", s.scan_index));
+  TILAM_RETURN_IF_ERROR(o.number("t_s", s.t_s));
+  TILAM_RETURN_IF_ERROR(o.boolean("used", s.used));
+  TILAM_RETURN_IF_ERROR(readSize(o, "points", s.num_points));
+  TILAM_RETURN_IF_ERROR(o.number("odometry_distance_m", s.odometry_distance_m));
+  TILAM_RETURN_IF_ERROR(readPose(o, "T_W_B_prior", s.T_W_B_prior));
+  TILAM_RETURN_IF_ERROR(readPose(o, "T_W_B", s.T_W_B));
+  TILAM_RETURN_IF_ERROR(o.boolean("merged", s.merged));
+  if (!s.used) return Status::ok();
+  TILAM_RETURN_IF_ERROR(readSize(o, "ground_points", s.num_ground));
+  TILAM_RETURN_IF_ERROR(readSize(o, "non_ground_points", s.num_non_ground));
+  if (value.contains("ground_score")) {
+    auto g = o.object("ground_score");
+    if (!g) return g.error();
+    GroundScore score;
+    TILAM_RETURN_IF_ERROR(readSize(*g, "true_positive", score.true_positive));
+    TILAM_RETURN_IF_ERROR(readSize(*g, "false_positive", score.false_positive));
+    TILAM_RETURN_IF_ERROR(readSize(*g, "false_negative", score.false_negative));
+    TILAM_RETURN_IF_ERROR(readSize(*g, "true_negative", score.true_negative));
+    TILAM_RETURN_IF_ERROR(readSize(*g, "scored", score.scored));
+    TILAM_RETURN_IF_ERROR(g->number("precision", score.precision));
+    TILAM_RETURN_IF_ERROR(g->number("recall", score.recall));
+    TILAM_RETURN_IF_ERROR(g->number("f1", score.f1));
+    s.ground_score = score;
+  }
+  if (value.contains("icp")) {
+    auto icp = o.object("icp");
+    if (!icp) return icp.error();
+    RegistrationResult r;
+    TILAM_RETURN_IF_ERROR(readRegistration(*icp, r));
+    s.registration = std::move(r);
+  }
+  auto seconds = o.object("seconds");
+  if (!seconds) return seconds.error();
+  TILAM_RETURN_IF_ERROR(seconds->number("ground", s.ground_s));
+  TILAM_RETURN_IF_ERROR(seconds->number("registration", s.registration_s));
+  TILAM_RETURN_IF_ERROR(seconds->number("map", s.map_s));
+  return Status::ok();
+}
+
+Status readInterval(const ObjectReader& o, IntervalOutcome& i) {
+  TILAM_RETURN_IF_ERROR(o.number("t0_s", i.t0_s));
+  TILAM_RETURN_IF_ERROR(o.number("t1_s", i.t1_s));
+  TILAM_RETURN_IF_ERROR(o.integer("terrain_scan", i.terrain_scan_index));
+  TILAM_RETURN_IF_ERROR(readSize(o, "imu_steps", i.steps));
+  TILAM_RETURN_IF_ERROR(readSize(o, "terrain_applied", i.terrain_applied));
+  TILAM_RETURN_IF_ERROR(readSize(o, "terrain_gated", i.terrain_gated));
+  TILAM_RETURN_IF_ERROR(readSize(o, "terrain_not_covered", i.terrain_not_covered));
+  TILAM_RETURN_IF_ERROR(o.number("ekf_s", i.ekf_s));
+  return Status::ok();
+}
+
+// report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
+Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map_points,
+                  std::vector<TerrainModelRecord>& terrain) {
+  auto text = readWholeFile(path);
+  if (!text) return text.error();
+  auto parsed = JsonDocument::parse(*text, path.string());
+  if (!parsed) return parsed.error();
+  const JsonDocument& doc = *parsed;
+  TILAM_RETURN_IF_ERROR(doc.expectObject(doc.root(), ""));
+  const ObjectReader top(doc, doc.root(), "");
+  TILAM_RETURN_IF_ERROR(top.exactString("format", "tilam-report"));
+  std::int64_t version = 0;
+  TILAM_RETURN_IF_ERROR(top.integer("version", 0, 1000000, version));
+  if (version < kReportFormatVersion)
+    return Error(doc.at("version") + "report format version " + std::to_string(version) +
+                 " lacks what the inspector needs (this build reads version " + std::to_string(kReportFormatVersion) +
+                 "); re-run tilam process");
+  if (version > kReportFormatVersion)
+    return Error(doc.at("version") + "report format version " + std::to_string(version) +
+                 " is newer than this build (version " + std::to_string(kReportFormatVersion) + ")");
+  TILAM_RETURN_IF_ERROR(readSettings(top, result.settings));
+  auto timing = top.object("table2_timing");
+  if (!timing) return timing.error();
+  TILAM_RETURN_IF_ERROR(timing->number("wall_clock_s", result.total_s));
+  TILAM_RETURN_IF_ERROR(readSize(top, "map_points", map_points));
+
+  auto scans = objectArray(doc, "scan_outcomes");
+  if (!scans) return scans.error();
+  const nlohmann::json& scan_values = doc.root()["scan_outcomes"];
+  for (std::size_t k = 0; k < scans->size(); ++k) {
+    ScanOutcome s;
+    TILAM_RETURN_IF_ERROR(readScan((*scans)[k], scan_values[k], s));
+    result.scans.push_back(std::move(s));
+  }
+  auto intervals = objectArray(doc, "intervals");
+  if (!intervals) return intervals.error();
+  for (const ObjectReader& o : *intervals) {
+    IntervalOutcome i;
+    TILAM_RETURN_IF_ERROR(readInterval(o, i));
+    result.intervals.push_back(i);
+  }
+  auto models = objectArray(doc, "terrain_models");
+  if (!models) return models.error();
+  for (const ObjectReader& o : *models) {
+    TerrainModelRecord t;
+    TILAM_RETURN_IF_ERROR(o.integer("scan", t.scan_index));
+    TILAM_RETURN_IF_ERROR(o.string("kind", t.kind));
+    if (t.kind != "surface" && t.kind != "paper")
+      return Error(o.at() + o.childPath("kind") + ": expected \"surface\" or \"paper\", found \"" + t.kind + "\"");
+    TILAM_RETURN_IF_ERROR(o.number("build_s", t.build_s));
+    terrain.push_back(std::move(t));
+  }
+  return Status::ok();
+}
+
+}  // namespace
+
+Result<PipelineResult> readRunResults(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) return Error(dir.string() + ": no results directory");
+  PipelineResult result;
+  std::size_t map_points = 0;
+  std::vector<TerrainModelRecord> terrain;
+  TILAM_RETURN_IF_ERROR(readReport(dir / "report.json", result, map_points, terrain));
+
+  auto trajectory = readTum(dir / "trajectory.tum");
+  if (!trajectory) return trajectory.error();
+  result.trajectory = std::move(*trajectory);
+
+  const fs::path map_path = dir / "map.pcd";
+  auto map = readPointCloud(map_path);
+  if (!map) return map.error();
+  result.map_W = std::move(map->cloud);
+  if (result.map_W.size() != map_points)
+    return Error(map_path.string() + ": " + std::to_string(result.map_W.size()) +
+                 " points, but report.json's map_points is " + std::to_string(map_points));
+  if (!result.map_W.empty() && (!result.map_W.hasLabel() || !result.map_W.hasLine()))
+    return Error(map_path.string() + ": no ground field or no line field (the map's classes and scan indices)");
+
+  for (const TerrainModelRecord& t : terrain) {
+    const fs::path path = dir / "terrain" / (formatZeroPadded(t.scan_index, 3) + ".json");
+    TerrainSnapshot snapshot;
+    snapshot.scan_index = t.scan_index;
+    snapshot.build_s = t.build_s;
+    if (t.kind == "surface") {
+      auto model = readSurfaceTerrainModel(path);
+      if (!model) return model.error();
+      snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(*model));
+    } else {
+      auto model = readPaperTerrainModel(path);
+      if (!model) return model.error();
+      snapshot.paper = std::make_shared<const PaperTerrainModel>(std::move(*model));
+    }
+    result.terrain_models.push_back(std::move(snapshot));
+  }
+  return result;
 }
 
 }  // namespace tilam

@@ -38,3 +38,9 @@ tilam_add_test(pipeline_noise_tests
   SOURCES pipeline_noise_test.cpp
   LIBS tilam::drivers
   LABELS drivers)
+
+# results_store.h (io) on simulated runs: what tilam process writes reads back as the run.
+tilam_add_test(results_store_sim_tests
+  SOURCES results_store_sim_test.cpp
+  LIBS tilam::drivers tilam::io
+  LABELS drivers)

@@ -31,6 +31,8 @@ ProcessReport makeReport(const Session& session, const PipelineResult& result) {
   r.scans = result.scans;
   r.intervals = result.intervals;
   r.map_points = result.map_W.size();
+  for (const TerrainSnapshot& terrain : result.terrain_models)
+    r.terrain_models.push_back({terrain.scan_index, std::string(terrain.model().kind()), terrain.build_s});
   if (!session.markers.empty()) r.markers = markerErrors(result.trajectory, session.markers);
   if (session.ground_truth.size() >= 2) r.trajectory_errors = trajectoryErrors(result.trajectory, session.ground_truth);
 

@@ -6,7 +6,10 @@
 //                      pipeline's ground split (1 ground, 0 non-ground)
 //   terrain/NNN.json   each terrain model the run built, from scan NNN (surface: also NNN.png, the 16-bit
 //                      height map, and NNN-slope.png; see terrain_store.h)
-//   report.json        Tables 1-3, ATE/RPE, per-scan outcomes (format "tilam-report", version 1)
+//   report.json        Tables 1-3, ATE/RPE, the settings that shape the run, per-scan outcomes (poses before and
+//                      after ICP, the registration with its information matrix), the intervals and the terrain
+//                      models' list (format "tilam-report", version 2; version 1 lacked the poses, the full
+//                      registration and the terrain list, so a run written by it cannot be read back)
 //   report.md          the same as Markdown
 //
 // The directory is written next to its final place and swapped in whole (like a session), so a reader never
@@ -22,7 +25,7 @@
 namespace tilam {
 
 /// The format version of report.json written by this build.
-inline constexpr int kReportFormatVersion = 1;
+inline constexpr int kReportFormatVersion = 2;
 
 /// SESSION/results/<variant>.
 std::filesystem::path runResultsDirectory(const std::filesystem::path& session_dir, const std::string& variant);
@@ -37,5 +40,14 @@ std::string formatReportMarkdown(const ProcessReport& report);
 /// are created. On any error `dir` is unchanged and the temp directory removed.
 [[nodiscard]] Status writeRunResults(const std::filesystem::path& dir, const PipelineResult& result,
                                      const ProcessReport& report);
+
+/// Reads back a directory written by writeRunResults: what the inspector shows of a run. The settings are the
+/// defaults with report.json's settings over them (the EKF's sensor sigmas and the registration's other knobs
+/// are not stored); position_sigma_m is empty (not stored); read terrain models have the identity T_B_L
+/// (terrain_store.h). Everything else equals the written result: poses, registrations and JSON numbers exactly,
+/// the map at the precision of map.pcd (float coordinates), the trajectory at TUM's (the rotation goes through a
+/// quaternion). Errors name the file and the place: a missing or truncated file, a bad key, a report.json of
+/// another format version ("re-run tilam process"), a map.pcd whose size differs from report.json's. Thread-safe.
+Result<PipelineResult> readRunResults(const std::filesystem::path& dir);
 
 }  // namespace tilam

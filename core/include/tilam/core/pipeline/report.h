@@ -45,6 +45,13 @@ struct ConvergenceRow {
   double marker_error_mean_m = 0.0;
 };
 
+/// One terrain model of a run, as report.json lists it (the model itself is in terrain/NNN.json).
+struct TerrainModelRecord {
+  int scan_index = 0;
+  std::string kind;      ///< "surface" or "paper"
+  double build_s = 0.0;  ///< wall clock of the fit
+};
+
 /// Everything report.json holds.
 struct ProcessReport {
   std::string session_name;
@@ -62,6 +69,7 @@ struct ProcessReport {
   std::vector<ScanOutcome> scans;
   std::vector<IntervalOutcome> intervals;
   std::size_t map_points = 0;
+  std::vector<TerrainModelRecord> terrain_models;  ///< in the order of PipelineResult::terrain_models
 };
 
 /// The results directory name of a run: "tilam", "icp-slam", "odometry", with "-paper-terrain",
