@@ -3,17 +3,21 @@
 // the written files back with io's readers.
 #include "tilam/inspector/inspector_model.h"
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
 #include <variant>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "model_test_env.h"
+#include "tilam/core/pipeline/report.h"
 #include "tilam/io/cloud_readers.h"
+#include "tilam/io/results_store.h"
 #include "tilam/io/terrain_store.h"
 #include "tilam/io/tum.h"
 
@@ -34,7 +38,7 @@ std::string slurp(const fs::path& path) {
 }
 
 OpenedDocument simulated() {
-  return {std::make_shared<const InspectorDocument>(inspector_test::document()), inspector_test::runs()};
+  return {std::make_shared<const InspectorDocument>(inspector_test::document()), inspector_test::runs(), {}};
 }
 
 template <class T>
@@ -383,6 +387,167 @@ TEST(ExportJobs, ReportLinksItsFiguresAndNeedsARun) {
   EXPECT_NE(text.find("(report-profile.png)"), std::string::npos);
   EXPECT_NE(text.find("(report-view.png)"), std::string::npos);
 }
+
+// ---------------------------------------------------------------------------------------------------------
+// Opening a processed session: stored results instead of runs.
+
+namespace stored_results {
+
+// A copy of the simulated session with results/<method>/ written from inspector_test::runs(), as `tilam process`
+// writes them.
+fs::path processedCopy(const std::string& name) {
+  const fs::path dir = outputDir() / ("processed-" + name);
+  fs::remove_all(dir);
+  fs::copy(inspector_test::sessionDir(), dir, fs::copy_options::recursive);
+  for (const auto& [method, run] : inspector_test::runs()) {
+    const Status s =
+        writeRunResults(runResultsDirectory(dir, toString(method)), *run, makeReport(*inspector_test::session(), *run));
+    EXPECT_TRUE(s.ok()) << s.message();
+  }
+  return dir;
+}
+
+struct Opened {
+  OpenedDocument doc;
+  std::vector<std::string> steps;  // every progress step
+  bool ran(LocalizationMethod m) const {
+    const std::string localization = std::string(toString(m)) + ": localization";
+    for (const std::string& s : steps)
+      if (s == localization) return true;
+    return false;
+  }
+};
+
+Opened open(const fs::path& dir, const PipelineSettings& settings = {}, bool use_stored = true) {
+  Opened o;
+  o.doc = expectValue(openAndRun(
+      dir, settings,
+      [&](double, std::string_view step) {
+        o.steps.emplace_back(step);
+        return true;
+      },
+      use_stored));
+  return o;
+}
+
+// The stored run is the run: its poses, scans, map and terrain models (the map at map.pcd's float precision).
+void expectSameRun(const PipelineResult& stored, const PipelineResult& run) {
+  ASSERT_EQ(stored.trajectory.size(), run.trajectory.size());
+  for (std::size_t i = 0; i < run.trajectory.size(); ++i)
+    ASSERT_EQ(stored.trajectory[i].T_W_B.translation(), run.trajectory[i].T_W_B.translation()) << i;
+  ASSERT_EQ(stored.scans.size(), run.scans.size());
+  for (std::size_t i = 0; i < run.scans.size(); ++i) {
+    EXPECT_EQ(stored.scans[i].used, run.scans[i].used) << i;
+    EXPECT_EQ(stored.scans[i].merged, run.scans[i].merged) << i;
+    EXPECT_EQ(stored.scans[i].T_W_B.matrix(), run.scans[i].T_W_B.matrix()) << i;
+    EXPECT_EQ(stored.scans[i].T_W_B_prior.matrix(), run.scans[i].T_W_B_prior.matrix()) << i;
+    EXPECT_EQ(stored.scans[i].registration.has_value(), run.scans[i].registration.has_value()) << i;
+  }
+  ASSERT_EQ(stored.map_W.size(), run.map_W.size());
+  EXPECT_EQ(stored.map_W.label, run.map_W.label);
+  EXPECT_EQ(stored.map_W.line, run.map_W.line);
+  ASSERT_EQ(stored.terrain_models.size(), run.terrain_models.size());
+  for (std::size_t i = 0; i < run.terrain_models.size(); ++i)
+    EXPECT_EQ(stored.terrain_models[i].scan_index, run.terrain_models[i].scan_index);
+}
+
+TEST(OpenStoredResults, ProcessedSessionOpensItsRunsWithoutRunningThePipeline) {
+  const fs::path dir = processedCopy("all");
+  const Opened o = open(dir);
+  ASSERT_EQ(o.doc.runs.size(), 3u);
+  ASSERT_EQ(o.doc.origins.size(), 3u);
+  for (LocalizationMethod m : kInspectorMethods) {
+    SCOPED_TRACE(toString(m));
+    EXPECT_FALSE(o.ran(m));
+    const RunOrigin& origin = o.doc.origins.at(m);
+    EXPECT_TRUE(origin.stored) << origin.reason;
+    EXPECT_EQ(origin.variant, toString(m));
+    EXPECT_EQ(origin.directory, dir / "results" / toString(m));
+    EXPECT_NE(origin.written_utc.find(" UTC"), std::string::npos) << origin.written_utc;
+    expectSameRun(*o.doc.runs.at(m), *inspector_test::runs().at(m));
+  }
+  for (const std::string& step : o.steps) EXPECT_EQ(step.find("localization"), std::string::npos) << step;
+  const std::string line = describeOrigins(o.doc.origins);
+  EXPECT_EQ(line.rfind("opened stored results (tilam, icp-slam, odometry) written ", 0), 0u) << line;
+  EXPECT_EQ(line.find("ran"), std::string::npos) << line;
+
+  // The model says so until a re-run replaces the runs.
+  InspectorModel model;
+  model.open(o.doc);
+  EXPECT_TRUE(model.origins().at(LocalizationMethod::Tilam).stored);
+  model.setRuns(inspector_test::runs());
+  for (const auto& [method, origin] : model.origins()) EXPECT_FALSE(origin.stored) << toString(method);
+}
+
+TEST(OpenStoredResults, AMethodWithoutStoredResultsIsRun) {
+  const fs::path dir = processedCopy("no-odometry");
+  fs::remove_all(dir / "results" / "odometry");
+  const Opened o = open(dir);
+  ASSERT_EQ(o.doc.runs.size(), 3u);
+  EXPECT_TRUE(o.doc.origins.at(LocalizationMethod::Tilam).stored);
+  EXPECT_TRUE(o.doc.origins.at(LocalizationMethod::IcpSlam).stored);
+  EXPECT_FALSE(o.doc.origins.at(LocalizationMethod::Odometry).stored);
+  EXPECT_EQ(o.doc.origins.at(LocalizationMethod::Odometry).reason, "no results/odometry");
+  EXPECT_FALSE(o.ran(LocalizationMethod::Tilam));
+  EXPECT_TRUE(o.ran(LocalizationMethod::Odometry));
+  EXPECT_EQ(o.doc.runs.at(LocalizationMethod::Odometry)->trajectory.size(),
+            inspector_test::runs().at(LocalizationMethod::Odometry)->trajectory.size());
+  const std::string line = describeOrigins(o.doc.origins);
+  EXPECT_NE(line.find("opened stored results (tilam, icp-slam)"), std::string::npos) << line;
+  EXPECT_NE(line.find("; ran odometry (no results/odometry)"), std::string::npos) << line;
+}
+
+TEST(OpenStoredResults, CorruptedResultsAreRunWithTheReason) {
+  const fs::path dir = processedCopy("corrupted");
+  const fs::path map = dir / "results" / "tilam" / "map.pcd";
+  const std::string text = slurp(map);
+  std::ofstream(map, std::ios::binary | std::ios::trunc) << text.substr(0, text.size() / 2);
+  const Opened o = open(dir);
+  const RunOrigin& origin = o.doc.origins.at(LocalizationMethod::Tilam);
+  EXPECT_FALSE(origin.stored);
+  EXPECT_NE(origin.reason.find("results/tilam unreadable: "), std::string::npos) << origin.reason;
+  EXPECT_NE(origin.reason.find(map.string()), std::string::npos) << origin.reason;
+  EXPECT_TRUE(o.ran(LocalizationMethod::Tilam));
+  EXPECT_FALSE(o.ran(LocalizationMethod::IcpSlam));
+  EXPECT_EQ(o.doc.runs.at(LocalizationMethod::Tilam)->trajectory.size(),
+            inspector_test::runs().at(LocalizationMethod::Tilam)->trajectory.size());
+  EXPECT_NE(describeOrigins(o.doc.origins).find("ran tilam (results/tilam unreadable: "), std::string::npos);
+}
+
+TEST(OpenStoredResults, StaleOrOtherSettingsAreRunWithTheReason) {
+  const fs::path dir = processedCopy("stale");
+  const fs::path report = dir / "results" / "icp-slam" / "report.json";
+  fs::last_write_time(dir / "session.json", fs::last_write_time(report) + std::chrono::seconds(10));
+  const Opened stale = open(dir);
+  EXPECT_FALSE(stale.doc.origins.at(LocalizationMethod::IcpSlam).stored);
+  EXPECT_NE(stale.doc.origins.at(LocalizationMethod::IcpSlam).reason.find("stale"), std::string::npos)
+      << stale.doc.origins.at(LocalizationMethod::IcpSlam).reason;
+  EXPECT_TRUE(stale.ran(LocalizationMethod::IcpSlam));
+
+  const fs::path other = processedCopy("other-settings");
+  PipelineSettings settings;
+  settings.map_voxel_m = 0.1;
+  const Opened o = open(other, settings);
+  for (LocalizationMethod m : kInspectorMethods) {
+    SCOPED_TRACE(toString(m));
+    const RunOrigin& origin = o.doc.origins.at(m);
+    EXPECT_FALSE(origin.stored);
+    EXPECT_NE(origin.reason.find("has other settings: map_voxel_m 0.05 there, 0.1 here"), std::string::npos)
+        << origin.reason;
+    EXPECT_TRUE(o.ran(m));
+  }
+}
+
+TEST(OpenStoredResults, UseStoredFalseRunsEveryMethod) {
+  const fs::path dir = processedCopy("forced");
+  const Opened o = open(dir, {}, false);
+  for (LocalizationMethod m : kInspectorMethods) {
+    EXPECT_FALSE(o.doc.origins.at(m).stored);
+    EXPECT_TRUE(o.ran(m)) << toString(m);
+  }
+}
+
+}  // namespace stored_results
 
 }  // namespace
 }  // namespace tilam::inspector

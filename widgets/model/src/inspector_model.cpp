@@ -1,12 +1,17 @@
 #include "tilam/inspector/inspector_model.h"
 
+#include <ctime>
+#include <system_error>
 #include <utility>
+
+#include <sys/stat.h>
 
 #include "tilam/core/format.h"
 #include "tilam/core/pipeline/report.h"
 #include "tilam/io/atomic_file.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/results_store.h"
+#include "tilam/io/session_store.h"
 #include "tilam/io/terrain_export.h"
 #include "tilam/io/terrain_store.h"
 #include "tilam/io/trajectory_export.h"
@@ -31,19 +36,165 @@ Result<MethodRuns> runInspectorMethods(const InspectorDocument& document, const 
   return runs;
 }
 
+namespace {
+
+namespace fs = std::filesystem;
+
+// The first setting report.json stores that differs between a stored run and the one asked for, or "".
+std::string settingsDifference(const PipelineSettings& stored, const PipelineSettings& wanted) {
+  const auto number = [](const char* name, double a, double b) {
+    return a == b ? std::string()
+                  : std::string(name) + " " + formatCompact(a) + " there, " + formatCompact(b) + " here";
+  };
+  const auto text = [](const char* name, const char* a, const char* b) {
+    return std::string(a) == b ? std::string() : std::string(name) + " " + a + " there, " + b + " here";
+  };
+  const auto flag = [](const char* name, bool a, bool b) {
+    return a == b ? std::string() : std::string(name) + (a ? " on there, off here" : " off there, on here");
+  };
+  const GroundFilterSettings& sg = stored.ground;
+  const GroundFilterSettings& wg = wanted.ground;
+  const std::string differences[] = {
+      text("method", toString(stored.method), toString(wanted.method)),
+      text("terrain model", toString(stored.terrain), toString(wanted.terrain)),
+      flag("terrain update", stored.terrain_update, wanted.terrain_update),
+      number("tilam_spacing_m", stored.tilam_spacing_m, wanted.tilam_spacing_m),
+      number("icp_slam_spacing_m", stored.icp_slam_spacing_m, wanted.icp_slam_spacing_m),
+      number("scan_spacing_tolerance", stored.scan_spacing_tolerance, wanted.scan_spacing_tolerance),
+      number("initial_position_error_m.x", stored.initial_position_error_m.x(), wanted.initial_position_error_m.x()),
+      number("initial_position_error_m.y", stored.initial_position_error_m.y(), wanted.initial_position_error_m.y()),
+      number("initial_position_error_m.z", stored.initial_position_error_m.z(), wanted.initial_position_error_m.z()),
+      text("registration metric", toString(stored.registration.metric), toString(wanted.registration.metric)),
+      number("registration voxel_size_m", stored.registration.voxel_size_m, wanted.registration.voxel_size_m),
+      number("map_voxel_m", stored.map_voxel_m, wanted.map_voxel_m),
+      number("terrain_radius_m", stored.terrain_radius_m, wanted.terrain_radius_m),
+      number("terrain_voxel_m", stored.terrain_voxel_m, wanted.terrain_voxel_m),
+      number("registration_target_margin_m", stored.registration_target_margin_m, wanted.registration_target_margin_m),
+      number("ground limit_dz_m", sg.limit_dz_m, wg.limit_dz_m),
+      number("ground limit_slope", sg.limit_slope, wg.limit_slope),
+      number("ground min_run_m", sg.min_run_m, wg.min_run_m),
+      number("ground gradient_run_m", sg.gradient_run_m, wg.gradient_run_m),
+      number("ground pseudo_line_bin_deg", sg.pseudo_line_bin_deg, wg.pseudo_line_bin_deg),
+      flag("ground use_scan_lines", sg.use_scan_lines, wg.use_scan_lines),
+  };
+  for (const std::string& d : differences)
+    if (!d.empty()) return d;
+  return {};
+}
+
+std::string modificationTimeUtc(const fs::path& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return {};
+  std::tm utc{};
+  if (!::gmtime_r(&st.st_mtime, &utc)) return {};
+  char buffer[32];
+  return std::strftime(buffer, sizeof buffer, "%Y-%m-%d %H:%M:%S UTC", &utc) ? std::string(buffer) : std::string();
+}
+
+}  // namespace
+
+std::string describeOrigins(const RunOrigins& origins) {
+  std::string stored, ran, oldest, newest;
+  for (const auto& [method, origin] : origins) {
+    (void)method;
+    std::string& list = origin.stored ? stored : ran;
+    if (!list.empty()) list += ", ";
+    list += origin.variant;
+    if (!origin.stored && !origin.reason.empty()) list += " (" + origin.reason + ")";
+    if (origin.stored && !origin.written_utc.empty()) {
+      if (oldest.empty() || origin.written_utc < oldest) oldest = origin.written_utc;
+      if (newest.empty() || origin.written_utc > newest) newest = origin.written_utc;
+    }
+  }
+  std::string line;
+  if (!stored.empty()) {
+    line = "opened stored results (" + stored + ")";
+    if (!oldest.empty()) line += oldest == newest ? " written " + oldest : " written " + oldest + " to " + newest;
+  }
+  if (!ran.empty()) line += (line.empty() ? "ran " : "; ran ") + ran;
+  return line;
+}
+
+std::shared_ptr<const PipelineResult> loadStoredRun(const InspectorDocument& document, const PipelineSettings& settings,
+                                                    RunOrigin& origin) {
+  origin = RunOrigin{};
+  origin.variant = runVariantName(settings);
+  if (!document.isSession()) {
+    origin.reason = "not a session";
+    return nullptr;
+  }
+  origin.directory = runResultsDirectory(document.path, origin.variant);
+  const std::string name = "results/" + origin.variant;
+  std::error_code ec;
+  const fs::path report = origin.directory / "report.json";
+  if (!fs::exists(report, ec)) {
+    origin.reason = "no " + name;
+    return nullptr;
+  }
+  const fs::path manifest = document.path / kSessionManifestFileName;
+  const auto report_time = fs::last_write_time(report, ec);
+  const auto manifest_time = ec ? report_time : fs::last_write_time(manifest, ec);
+  if (!ec && manifest_time > report_time) {
+    origin.reason = name + " is stale: " + std::string(kSessionManifestFileName) + " is newer than its report.json";
+    return nullptr;
+  }
+  Result<PipelineResult> run = readRunResults(origin.directory);
+  if (!run) {
+    origin.reason = name + " unreadable: " + run.message();
+    return nullptr;
+  }
+  if (const std::string d = settingsDifference(run->settings, settings); !d.empty()) {
+    origin.reason = name + " has other settings: " + d;
+    return nullptr;
+  }
+  for (const ScanOutcome& s : run->scans)
+    if (s.scan_index < 0 || static_cast<std::size_t>(s.scan_index) >= document.numScans()) {
+      origin.reason = name + " lists scan " + std::to_string(s.scan_index) + ", the session has " +
+                      std::to_string(document.numScans());
+      return nullptr;
+    }
+  // The run keeps the settings asked for: those report.json does not store (the EKF's, the registration's other
+  // knobs) are then the ones a Re-run would use.
+  run->settings = settings;
+  origin.stored = true;
+  origin.written_utc = modificationTimeUtc(report);
+  return std::make_shared<const PipelineResult>(std::move(*run));
+}
+
 std::variant<OpenedDocument, Refusal> openAndRun(const std::filesystem::path& path, const PipelineSettings& settings,
-                                                 const ProgressCallback& progress) {
+                                                 const ProgressCallback& progress, bool use_stored) {
   Result<InspectorDocument> doc = openDocument(
       path, settings.ground, [&](double f, std::string_view s) { return reportProgress(progress, 0.5 * f, s); });
   if (!doc) return Refusal{"Cannot open " + path.string(), doc.message()};
   OpenedDocument opened;
   opened.document = std::make_shared<const InspectorDocument>(std::move(*doc));
-  if (opened.document->isSession()) {
-    Result<MethodRuns> runs = runInspectorMethods(*opened.document, settings, [&](double f, std::string_view s) {
-      return reportProgress(progress, 0.5 + 0.5 * f, s);
-    });
-    if (!runs) return Refusal{"Cannot process " + path.string(), runs.message()};
-    opened.runs = std::move(*runs);
+  if (!opened.document->isSession()) return opened;
+  constexpr double kShare = 0.5 / std::size(kInspectorMethods);
+  int k = 0;
+  for (LocalizationMethod m : kInspectorMethods) {
+    PipelineSettings s = settings;
+    s.method = m;
+    const double base = 0.5 + k++ * kShare;
+    const std::string prefix = std::string(toString(m)) + ": ";
+    RunOrigin& origin = opened.origins[m];
+    if (use_stored) {
+      if (!reportProgress(progress, base, prefix + "reading stored results"))
+        return Refusal{"Cannot process " + path.string(), "cancelled"};
+      if (std::shared_ptr<const PipelineResult> stored = loadStoredRun(*opened.document, s, origin)) {
+        opened.runs[m] = std::move(stored);
+        continue;
+      }
+    } else {
+      origin.variant = runVariantName(s);
+      origin.directory = runResultsDirectory(opened.document->path, origin.variant);
+      origin.reason = "stored results not used";
+    }
+    Result<std::shared_ptr<const PipelineResult>> r =
+        runMethod(*opened.document, s, [&](double f, std::string_view step) {
+          return reportProgress(progress, base + f * kShare, prefix + std::string(step));
+        });
+    if (!r) return Refusal{"Cannot process " + path.string(), r.message()};
+    opened.runs[m] = *r;
   }
   return opened;
 }
@@ -159,11 +310,20 @@ std::string MergeSession::proposalText(const MergeProposal& p) {
 void InspectorModel::open(OpenedDocument opened) {
   document_ = std::move(opened.document);
   runs_ = std::move(opened.runs);
+  origins_ = std::move(opened.origins);
   merge_.reset();
   showing_interactive_map_ = false;
 }
 
-void InspectorModel::setRuns(MethodRuns runs) { runs_ = std::move(runs); }
+void InspectorModel::setRuns(MethodRuns runs) {
+  runs_ = std::move(runs);
+  for (auto& [method, origin] : origins_) {
+    (void)method;
+    origin.stored = false;
+    origin.written_utc.clear();
+    origin.reason = "re-run";
+  }
+}
 
 const PipelineResult* InspectorModel::run(LocalizationMethod method) const {
   const auto it = runs_.find(method);

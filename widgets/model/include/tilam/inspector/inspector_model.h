@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -36,10 +37,36 @@ struct Refusal {
   std::string message;
 };
 
+/// Where a run the inspector shows came from: read from the session's results/<variant>/ (written by
+/// `tilam process`), or run when the session was opened or re-run.
+struct RunOrigin {
+  bool stored = false;
+  std::string variant;              ///< results directory name (runVariantName of the settings)
+  std::filesystem::path directory;  ///< SESSION/results/<variant>, where stored results were looked for
+  std::string written_utc;          ///< stored: report.json's modification time, "YYYY-MM-DD HH:MM:SS UTC"
+  std::string reason;               ///< run: why the stored results were not used ("no results/<variant>", ...)
+};
+/// One per run of a MethodRuns.
+using RunOrigins = std::map<LocalizationMethod, RunOrigin>;
+
+/// The log line of an open: "opened stored results (tilam, icp-slam, odometry) written <oldest>[ to <newest>]",
+/// "ran tilam (<reason>), icp-slam (<reason>), ...", or both parts joined by "; ". Empty for no origins (a cloud
+/// file).
+std::string describeOrigins(const RunOrigins& origins);
+
+/// The stored run of `settings.method` on a session document: readRunResults of
+/// SESSION/results/<runVariantName(settings)>, refused (with the reason in origin.reason) when the directory is
+/// missing or unreadable, when session.json is newer than its report.json (stale), when a setting report.json
+/// stores differs from `settings`, or when it lists a scan the session does not have. `origin` is filled either
+/// way. Any thread.
+std::shared_ptr<const PipelineResult> loadStoredRun(const InspectorDocument& document, const PipelineSettings& settings,
+                                                    RunOrigin& origin);
+
 /// An open document and the runs made on it.
 struct OpenedDocument {
   std::shared_ptr<const InspectorDocument> document;
-  MethodRuns runs;  ///< one per kInspectorMethods for a session; empty for a cloud file
+  MethodRuns runs;     ///< one per kInspectorMethods for a session; empty for a cloud file
+  RunOrigins origins;  ///< one per run: stored or run, and why
 };
 
 /// Runs every kInspectorMethods on a session document with `settings` (method replaced); progress spans
@@ -48,11 +75,12 @@ struct OpenedDocument {
 Result<MethodRuns> runInspectorMethods(const InspectorDocument& document, const PipelineSettings& settings,
                                        const ProgressCallback& progress = {});
 
-/// Opens `path` (openDocument, the ground split of `settings`) and, for a session, runs every method: the
-/// first half of the progress opens, the second half runs. Errors name the path: "Cannot open <path>"
-/// (opening) or "Cannot process <path>" (a run) as the refusal title, the cause as its text. Any thread.
+/// Opens `path` (openDocument, the ground split of `settings`) and, for a session, takes each method's stored
+/// run (loadStoredRun; `use_stored` false: none) and runs the methods without one: the first half of the
+/// progress opens, the second half loads and runs. Errors name the path: "Cannot open <path>" (opening) or
+/// "Cannot process <path>" (a run) as the refusal title, the cause as its text. Any thread.
 std::variant<OpenedDocument, Refusal> openAndRun(const std::filesystem::path& path, const PipelineSettings& settings,
-                                                 const ProgressCallback& progress = {});
+                                                 const ProgressCallback& progress = {}, bool use_stored = true);
 
 /// Which merge controls can be used now (the Merge panel's buttons and menu entries).
 struct MergeControls {
@@ -155,10 +183,12 @@ struct ExportJob {
 /// The inspector's state: the open document, its runs, the view shown, the merge session. Owning thread only.
 class InspectorModel {
  public:
-  /// Shows `opened` from now on: a new document, its runs, no interactive map.
+  /// Shows `opened` from now on: a new document, its runs and their origins, no interactive map.
   void open(OpenedDocument opened);
-  /// Replaces the runs (a re-run with other parameters); the merge session stays.
+  /// Replaces the runs (a re-run with other parameters; every origin becomes "run"); the merge session stays.
   void setRuns(MethodRuns runs);
+  /// Where each run came from (stored results or a run).
+  const RunOrigins& origins() const { return origins_; }
 
   const InspectorDocument* document() const { return document_.get(); }
   const std::shared_ptr<const InspectorDocument>& sharedDocument() const { return document_; }
@@ -201,6 +231,7 @@ class InspectorModel {
  private:
   std::shared_ptr<const InspectorDocument> document_;
   MethodRuns runs_;
+  RunOrigins origins_;
   MergeSession merge_;
   ViewRequest view_;
   bool showing_interactive_map_ = false;
