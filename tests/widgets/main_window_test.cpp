@@ -11,11 +11,14 @@
 #include <QApplication>
 #include <QDoubleSpinBox>
 #include <QMessageBox>
+#include <QPlainTextEdit>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QTimer>
 
+#include "tilam/core/pipeline/report.h"
 #include "tilam/io/cloud_readers.h"
+#include "tilam/io/results_store.h"
 #include "tilam/io/tum.h"
 #include "tilam/widgets/merge_panel.h"
 #include "tilam/widgets/parameters_panel.h"
@@ -397,6 +400,35 @@ TEST(ParametersPanel, FieldsThatRoundKeepTheExactValueUntilEdited) {
   ASSERT_NE(floor, nullptr);
   floor->setValue(0.5);
   EXPECT_DOUBLE_EQ(panel.settings().ekf.terrain_min_angle_sigma_rad, 0.5 * M_PI / 180.0);
+}
+
+// A session processed by `tilam process` (its three results/<method>/ written from the same runs) opens its
+// stored results: the log says so, no method ran; Re-run then runs all three.
+TEST_F(MainWindowTest, ProcessedSessionOpensStoredResultsAndReRunRunsAllThree) {
+  const fs::path dir = outputDir() / "processed";
+  fs::remove_all(dir);
+  fs::copy(widgets_test::sessionDir(), dir, fs::copy_options::recursive);
+  for (const auto& [method, run] : widgets_test::runs())
+    ASSERT_TRUE(
+        writeRunResults(runResultsDirectory(dir, toString(method)), *run, makeReport(*widgets_test::session(), *run))
+            .ok());
+  ASSERT_TRUE(runTask([&] { window_->openPath(QString::fromStdString(dir.string())); }));
+  ASSERT_TRUE(window_->document()) << window_->lastError().toStdString();
+  const auto* log = window_->findChild<QPlainTextEdit*>();
+  ASSERT_NE(log, nullptr);
+  EXPECT_TRUE(log->toPlainText().contains("opened stored results (tilam, icp-slam, odometry) written "))
+      << log->toPlainText().toStdString();
+  for (const auto& [method, origin] : window_->model().origins()) EXPECT_TRUE(origin.stored) << toString(method);
+  EXPECT_EQ(window_->model().run(LocalizationMethod::Tilam)->map_W.size(),
+            widgets_test::runs().at(LocalizationMethod::Tilam)->map_W.size());
+
+  QPushButton* rerun = nullptr;
+  for (QPushButton* b : window_->findChildren<QPushButton*>())
+    if (b->text() == "Re-run") rerun = b;
+  ASSERT_NE(rerun, nullptr);
+  ASSERT_TRUE(runTask([&] { rerun->click(); }));
+  for (const auto& [method, origin] : window_->model().origins()) EXPECT_FALSE(origin.stored) << toString(method);
+  EXPECT_TRUE(log->toPlainText().contains("re-run done"));
 }
 
 }  // namespace

@@ -25,6 +25,8 @@ void SessionController::openPath(const QString& path) {
       model_.open(std::get<inspector::OpenedDocument>(std::move(outcome)));
       addRecent(path);
       emit opened(path);
+      // Which runs came from results/<variant>/ and which ran (and why): Re-run runs all three regardless.
+      if (const std::string line = inspector::describeOrigins(model_.origins()); !line.empty()) emit logged(q(line));
     });
   });
 }

@@ -14,7 +14,9 @@ class ParametersPanel;
 
 /// Opens documents and re-runs the methods on the worker (inspector::openAndRun, runInspectorMethods) with the
 /// parameters panel's settings, puts the outcome into the model, and keeps the recent-files list (QSettings
-/// "recent", newest first). GUI thread only.
+/// "recent", newest first). Opening a processed session takes its stored results and logs which runs came from
+/// disk and which ran ("opened stored results (tilam, icp-slam, odometry) written ..."); Re-run always runs the
+/// three methods. GUI thread only.
 class SessionController : public Controller {
   Q_OBJECT
 
