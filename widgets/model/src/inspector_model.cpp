@@ -95,8 +95,8 @@ std::string modificationTimeUtc(const fs::path& path) {
 
 std::string describeOrigins(const RunOrigins& origins) {
   std::string stored, ran, oldest, newest;
-  for (const auto& [method, origin] : origins) {
-    (void)method;
+  for (const auto& entry : origins) {
+    const RunOrigin& origin = entry.second;
     std::string& list = origin.stored ? stored : ran;
     if (!list.empty()) list += ", ";
     list += origin.variant;
@@ -317,8 +317,8 @@ void InspectorModel::open(OpenedDocument opened) {
 
 void InspectorModel::setRuns(MethodRuns runs) {
   runs_ = std::move(runs);
-  for (auto& [method, origin] : origins_) {
-    (void)method;
+  for (auto& entry : origins_) {
+    RunOrigin& origin = entry.second;
     origin.stored = false;
     origin.written_utc.clear();
     origin.reason = "re-run";
