@@ -19,6 +19,7 @@
 #include "tilam/core/pipeline/pipeline.h"
 #include "tilam/drivers/sim/replay.h"
 #include "tilam/drivers/sim/simulator.h"
+#include "tilam/io/pcd.h"
 #include "tilam/io/session_recorder.h"
 #include "tilam/live/live_server.h"
 
@@ -95,6 +96,15 @@ int run(const Options& o) {
     Result<Session> simulated = sim::simulate(*config, bar.callback());
     if (!simulated) return failure("simulation: " + simulated.message());
     session = std::move(simulated).value();
+  }
+  // Each scan as its file holds it (float coordinates): the pipeline works on what the recording keeps, so a
+  // streamed run and `tilam process` on the recording agree.
+  for (std::size_t i = 0; i < session.scans.size(); ++i) {
+    Result<std::string> bytes = encodeScanPcd(session.scans[i]);
+    Result<Scan> stored = bytes ? parseScanPcd(*bytes, "scan " + std::to_string(i), session.manifest.laser.convention)
+                                : Result<Scan>(bytes.error());
+    if (!stored) return failure("simulation: " + stored.message());
+    session.scans[i] = std::move(stored).value();
   }
   SessionManifest manifest = session.manifest;
   manifest.scans.clear();

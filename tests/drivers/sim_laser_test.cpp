@@ -150,10 +150,7 @@ TEST(SimLaser, RangesAreQuantisedWithinLimitsAndInScanOrder) {
     EXPECT_GE(m.line, previous_line);
     EXPECT_NEAR(m.turntable_rad, (laser.turntable_min_deg + m.line * laser.turntable_step_deg) * kDeg, 1e-12);
     previous_line = m.line;
-    // The point of the raw measurement, at the float precision of the session's scan files.
-    const Eigen::Vector3d p = laserPointFromRaw(m.range_m, m.beam_rad, m.turntable_rad, scan.raw.convention);
-    const Eigen::Vector3d rounded(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-    EXPECT_EQ(scan.cloud_L.points[i], rounded);
+    EXPECT_EQ(scan.cloud_L.points[i], laserPointFromRaw(m.range_m, m.beam_rad, m.turntable_rad, scan.raw.convention));
     EXPECT_EQ(scan.cloud_L.line[i], m.line);
     EXPECT_EQ(scan.cloud_L.intensity[i], m.intensity);
   }

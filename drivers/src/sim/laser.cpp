@@ -111,10 +111,6 @@ Scan simulateScan(const World& world, const LaserSensor& laser, const LaserRetur
     labels.insert(labels.end(), r.labels.begin(), r.labels.end());
   }
   scan.cloud_L = laserPointsFromRaw(scan.raw);
-  // At the precision of the session's scan files (float coordinates), so that a simulated session in memory is
-  // the one its directory reads back, and a pipeline run on either gives the same result.
-  for (Eigen::Vector3d& p : scan.cloud_L.points)
-    p = Eigen::Vector3d(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
   scan.cloud_L.label = std::move(labels);
   return scan;
 }

@@ -34,8 +34,7 @@ float nominalIntensity(SurfaceClass surface);
 /// laser.convention) (in L), so the session's convention decides the geometry. The true range gets
 /// Gaussian noise (range_noise_m) and is quantised to range_resolution_m (0: not quantised); a return
 /// outside [range_min_m, range_max_m], no surface, or a dropout gives no measurement. cloud_L is
-/// laserPointsFromRaw(raw) rounded to float (the precision of a session's scan files, so that the scan reads back
-/// exactly) with label = Ground for terrain hits and NonGround for trunks, crowns and walls.
+/// laserPointsFromRaw(raw) with label = Ground for terrain hits and NonGround for trunks, crowns and walls.
 /// Noise is a hash of (seed, scan_index, ray index), so the scan is the same for any number of threads.
 /// Rays run in parallel (TBB). Throws std::invalid_argument for an invalid `laser` or `model`.
 Scan simulateScan(const World& world, const LaserSensor& laser, const LaserReturnModel& model,
