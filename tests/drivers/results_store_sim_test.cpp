@@ -2,6 +2,8 @@
 // a damaged results directory is an error naming the damaged file.
 #include "tilam/io/results_store.h"
 
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -32,8 +34,10 @@ class ResultsStoreSim : public ::testing::Test {
     config.laser.turntable_step_deg = 1.0;
     config.laser.beam_step_deg = 1.0;
     session_ = std::make_unique<Session>(sim::simulate(config).value());
-    const fs::path root = fs::path(TILAM_TEST_OUTPUT_DIR) / "results";
-    fs::remove_all(root);
+    // Per process: CTest runs the cases of this suite as parallel processes, each with its own SetUpTestSuite.
+    root_ = fs::path(TILAM_TEST_OUTPUT_DIR) / ("results-" + std::to_string(::getpid()));
+    const fs::path root = root_ / "results";
+    fs::remove_all(root_);
     PipelineSettings surface;
     PipelineSettings paper;
     paper.terrain = TerrainModelKind::Paper;
@@ -47,11 +51,14 @@ class ResultsStoreSim : public ::testing::Test {
       ASSERT_TRUE(writeRunResults(w.dir, w.result, makeReport(*session_, w.result)).ok());
     }
   }
-  static void TearDownTestSuite() { session_.reset(); }
+  static void TearDownTestSuite() {
+    session_.reset();
+    fs::remove_all(root_);
+  }
 
   // A copy of run k's directory to damage.
   static fs::path copyOf(int k, const std::string& name) {
-    const fs::path dir = fs::path(TILAM_TEST_OUTPUT_DIR) / "damaged" / name;
+    const fs::path dir = root_ / "damaged" / name;
     fs::remove_all(dir);
     fs::create_directories(dir.parent_path());
     fs::copy(written_[k].dir, dir, fs::copy_options::recursive);
@@ -65,9 +72,11 @@ class ResultsStoreSim : public ::testing::Test {
 
   static std::unique_ptr<Session> session_;
   static Written written_[3];
+  static fs::path root_;
 };
 std::unique_ptr<Session> ResultsStoreSim::session_;
 ResultsStoreSim::Written ResultsStoreSim::written_[3];
+fs::path ResultsStoreSim::root_;
 
 void expectSameSettings(const PipelineSettings& read, const PipelineSettings& written) {
   EXPECT_EQ(read.method, written.method);
