@@ -145,7 +145,7 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
                       {"scans_processed", r.scans.size()},
                       {"scans_used", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.used; })},
                       {"scans_merged", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.merged; })},
-                      {"map_points", state == "finished" ? r.map_W.size() : pipeline.map().size()}};
+                      {"map_points", pipeline.mapSize()}};
   // The live link as the server sees it: what each client got, lost and has waiting.
   const live::LiveServerStats stats = server_.stats();
   j["clients"] = nlohmann::json::array();

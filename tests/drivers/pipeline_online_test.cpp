@@ -106,6 +106,7 @@ TEST(OnlinePipeline, LatestScanAndMapFollowTheMerges) {
     EXPECT_LE((latest.points[0] - T_W_L * session.scans[index].cloud_L.points[0]).norm(), 1e-9);
     // The map holds the merged scans so far and nothing else.
     const PointCloud map = pipeline->map();
+    EXPECT_EQ(pipeline->mapSize(), map.size());
     for (int line : map.line)
       ASSERT_TRUE(std::any_of(scans.begin(), scans.end(),
                               [&](const ScanOutcome& o) { return o.merged && o.scan_index == line; }));

@@ -523,6 +523,8 @@ PointCloud OnlinePipeline::map() const {
   return out;
 }
 
+std::size_t OnlinePipeline::mapSize() const { return impl_->map_ground.size() + impl_->map_non_ground.size(); }
+
 const PointCloud& OnlinePipeline::latestScan() const { return impl_->latest_scan_W; }
 bool OnlinePipeline::started() const { return impl_->ekf.has_value(); }
 double OnlinePipeline::time_s() const { return impl_->last_imu ? impl_->last_imu->t_s : 0.0; }

@@ -180,6 +180,7 @@ class OnlinePipeline {
   const PipelineResult& result() const;
   /// The merged scans, deduplicated (as PipelineResult::map_W). O(map size).
   PointCloud map() const;
+  std::size_t mapSize() const;  ///< map().size(), without building the map
   /// The newest used scan in W at its corrected pose, label = its ground split, line = its index; empty before.
   const PointCloud& latestScan() const;
   bool started() const;              ///< an IMU sample has been processed (the EKF runs)
