@@ -3,10 +3,12 @@
 // every derivative, and the paper's eq. 6-9 on planes.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <iostream>
 #include <random>
+#include <stdexcept>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -528,6 +530,35 @@ TEST(TerrainMesh, SurfaceMeshLiesOnThePlaneAndCoversOnlyCoveredCells) {
       EXPECT_NEAR(p.z(), plane(p.x(), p.y()), 1e-6);
       EXPECT_NEAR(mesh.slope_deg[v], incline_deg, 1e-6);
     }
+}
+
+TEST(TerrainMesh, VertexSlopesFromTheMeshAloneMatchThePlaneAndThePaperTriangles) {
+  // A plane's mesh: every vertex has the plane's inclination, whatever the winding of each triangle.
+  const double incline_deg = 12.0;
+  const double g = std::tan(incline_deg * kDeg);
+  std::vector<Eigen::Vector3d> vertices;
+  for (int j = 0; j < 4; ++j)
+    for (int i = 0; i < 5; ++i) vertices.emplace_back(0.5 * i, 0.5 * j, g * (0.6 * 0.5 * i + 0.8 * 0.5 * j));
+  std::vector<std::array<int, 3>> triangles;
+  for (int j = 0; j + 1 < 4; ++j)
+    for (int i = 0; i + 1 < 5; ++i) {
+      const int a = j * 5 + i, b = a + 1, c = a + 6, d = a + 5;
+      triangles.push_back({a, b, c});
+      triangles.push_back({a, d, c});  // wound the other way
+    }
+  vertices.emplace_back(9.0, 9.0, 9.0);  // in no triangle
+  const std::vector<double> slopes = meshVertexSlopesDeg(vertices, triangles);
+  ASSERT_EQ(slopes.size(), vertices.size());
+  for (std::size_t v = 0; v + 1 < vertices.size(); ++v) EXPECT_NEAR(slopes[v], incline_deg, 1e-9) << v;
+  EXPECT_EQ(slopes.back(), 0.0);
+
+  // The paper model's mesh shares no vertices: each vertex gets its own triangle's slope, as terrainMesh says.
+  std::vector<Eigen::Vector3d> tri = {{0, 0, 0}, {1, 0, 0.2}, {0, 1, 0.5}, {2, 0, 0}, {3, 0, 0}, {2, 1, 0}};
+  const std::vector<double> own = meshVertexSlopesDeg(tri, {{0, 1, 2}, {3, 4, 5}});
+  const double expected = std::acos(1.0 / Eigen::Vector3d(-0.2, -0.5, 1.0).norm()) / kDeg;
+  for (int v = 0; v < 3; ++v) EXPECT_NEAR(own[v], expected, 1e-9);
+  for (int v = 3; v < 6; ++v) EXPECT_NEAR(own[v], 0.0, 1e-9);
+  EXPECT_THROW((void)meshVertexSlopesDeg(tri, {{0, 1, 6}}), std::out_of_range);
 }
 
 TEST(SurfaceTerrain, FromGridReproducesTheBuiltModel) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 #include "tilam/core/rotation.h"
 
@@ -45,6 +46,28 @@ TerrainMesh terrainMesh(const PaperTerrainModel& model) {
     mesh.triangles.push_back({base, base + 1, base + 2});
   }
   return mesh;
+}
+
+std::vector<double> meshVertexSlopesDeg(const std::vector<Eigen::Vector3d>& vertices,
+                                        const std::vector<std::array<int, 3>>& triangles) {
+  std::vector<Eigen::Vector3d> normal_sum(vertices.size(), Eigen::Vector3d::Zero());
+  for (const std::array<int, 3>& t : triangles) {
+    for (int i : t)
+      if (i < 0 || static_cast<std::size_t>(i) >= vertices.size())
+        throw std::out_of_range("meshVertexSlopesDeg: triangle index " + std::to_string(i) + " of " +
+                                std::to_string(vertices.size()) + " vertices");
+    // The cross product's length is twice the area: the sum is area-weighted. Orient each upwards first, so
+    // triangles wound either way add up instead of cancelling.
+    Eigen::Vector3d n = (vertices[t[1]] - vertices[t[0]]).cross(vertices[t[2]] - vertices[t[0]]);
+    if (n.z() < 0.0) n = -n;
+    for (int i : t) normal_sum[i] += n;
+  }
+  std::vector<double> slopes(vertices.size(), 0.0);
+  for (std::size_t v = 0; v < vertices.size(); ++v) {
+    const double norm = normal_sum[v].norm();
+    if (norm > 0.0) slopes[v] = std::acos(std::min(1.0, std::abs(normal_sum[v].z()) / norm)) * kRadToDeg;
+  }
+  return slopes;
 }
 
 }  // namespace tilam

@@ -23,4 +23,11 @@ TerrainMesh terrainMesh(const SurfaceTerrainModel& model);
 /// The paper model's robot triangles along the path, each coloured by its own slope (vertices not shared).
 TerrainMesh terrainMesh(const PaperTerrainModel& model);
 
+/// The inclination (degrees from horizontal) of a triangle mesh at each vertex, from the mesh alone: the angle of
+/// the area-weighted sum of the normals of the triangles that share the vertex (0 for a vertex in none). For a
+/// mesh whose slopes were not sent with it (a foxglove.SceneUpdate carries colours, not slopes). Throws
+/// std::out_of_range for a triangle index outside `vertices`.
+std::vector<double> meshVertexSlopesDeg(const std::vector<Eigen::Vector3d>& vertices,
+                                        const std::vector<std::array<int, 3>>& triangles);
+
 }  // namespace tilam
