@@ -3,6 +3,7 @@
 # by exactly one .cpp each (live_server.cpp, live_client.cpp): they compile slowly and never reach a header.
 tilam_library(live SOURCES
   src/base64.cpp
+  src/endpoint.cpp
   src/foxglove_protocol.cpp
   src/live_client.cpp
   src/live_server.cpp

@@ -22,6 +22,7 @@
 #include "tilam/io/tum.h"
 #include "tilam/widgets/merge_panel.h"
 #include "tilam/widgets/parameters_panel.h"
+#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
 #include "widgets_test_env.h"
@@ -55,6 +56,11 @@ class MainWindowTest : public ::testing::Test {
     if (!window_->tasks()->busy() && finished.count() == 0) return ::testing::AssertionFailure() << "no task started";
     if (finished.count() == 0 && !finished.wait(kWaitMs)) return ::testing::AssertionFailure() << "task never finished";
     if (cancelled) *cancelled = finished.takeFirst().at(1).toBool();
+    // The view the task's continuation asked for is built in the background too.
+    if (window_->sceneBuilder()->busy()) {
+      QSignalSpy idle(window_->sceneBuilder(), &SceneBuilder::idle);
+      if (!idle.wait(kWaitMs)) return ::testing::AssertionFailure() << "the view was never built";
+    }
     return ::testing::AssertionSuccess();
   }
   ::testing::AssertionResult openSession() {

@@ -4,12 +4,17 @@
 #include <QApplication>
 #include <QCloseEvent>
 #include <QComboBox>
+#include <QDialog>
+#include <QDialogButtonBox>
+#include <QDir>
 #include <QDockWidget>
 #include <QDoubleSpinBox>
 #include <QDragEnterEvent>
 #include <QDropEvent>
 #include <QFileInfo>
+#include <QFormLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QListWidget>
 #include <QMenuBar>
 #include <QMessageBox>
@@ -18,18 +23,23 @@
 #include <QProgressBar>
 #include <QPushButton>
 #include <QSettings>
+#include <QSpinBox>
 #include <QStatusBar>
 #include <QTime>
+#include <QTimer>
 #include <QToolBar>
 #include <QTreeWidget>
 #include <QUrl>
 
 #include "tilam/core/pipeline/terrain_profile.h"
+#include "tilam/inspector/live_model.h"
 #include "tilam/widgets/export_controller.h"
+#include "tilam/widgets/live_controller.h"
 #include "tilam/widgets/merge_controller.h"
 #include "tilam/widgets/merge_panel.h"
 #include "tilam/widgets/parameters_panel.h"
 #include "tilam/widgets/profile_chart.h"
+#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/session_controller.h"
 #include "tilam/widgets/task_runner.h"
@@ -51,10 +61,17 @@ namespace {
 // What a tree item stands for.
 enum ItemRole { kViewRole = Qt::UserRole, kScanRole, kMethodRole };
 
+constexpr const char* kScanNowService = "/tilam/scan_now";
+constexpr const char* kMergeNowService = "/tilam/merge_now";
+
 }  // namespace
 
 MainWindow::MainWindow(QWidget* parent)
-    : QMainWindow(parent), view_(new SceneView(this)), tasks_(new TaskRunner(this)) {
+    : QMainWindow(parent),
+      view_(new SceneView(this)),
+      tasks_(new TaskRunner(this)),
+      live_(new LiveController(this)),
+      scene_builder_(new SceneBuilder(this)) {
   setWindowTitle(tr("TILAM Inspector"));
   setCentralWidget(view_);
   setAcceptDrops(true);
@@ -69,6 +86,9 @@ MainWindow::MainWindow(QWidget* parent)
   cancel_ = new QPushButton(tr("Cancel"));
   cancel_->hide();
   pick_label_ = new QLabel;
+  link_label_ = new QLabel;
+  link_label_->hide();
+  statusBar()->addPermanentWidget(link_label_);
   statusBar()->addPermanentWidget(pick_label_);
   statusBar()->addPermanentWidget(progress_);
   statusBar()->addPermanentWidget(cancel_);
@@ -102,6 +122,10 @@ MainWindow::MainWindow(QWidget* parent)
     log(tr("distance: %1 m").arg(d, 0, 'f', 3));
     statusBar()->showMessage(tr("distance %1 m").arg(d, 0, 'f', 3));
   });
+
+  link_timer_ = new QTimer(this);
+  link_timer_->setInterval(500);
+  connect(link_timer_, &QTimer::timeout, this, [this] { link_label_->setText(linkText()); });
 
   QSettings settings;
   restoreGeometry(settings.value(QStringLiteral("window/geometry")).toByteArray());
@@ -194,8 +218,12 @@ void MainWindow::buildDocks() {
           [this](int) { showView(static_cast<ViewKind>(view_box_->currentData().toInt()), model_.view().scan); });
   connect(method_box_, QOverload<int>::of(&QComboBox::activated), this,
           [this](int) { showView(model_.view().view, model_.view().scan); });
-  connect(color_box_, QOverload<int>::of(&QComboBox::activated), this,
-          [this](int) { view_->setCloudColorMode(currentColorMode()); });
+  connect(color_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int) {
+    view_->setCloudColorMode(currentColorMode());
+    if (!live_mode_) return;
+    live_color_ = currentColorMode();
+    live_->setView(live_->view(), live_color_);
+  });
   connect(point_size_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this,
           [this](double v) { view_->setPointSize(static_cast<float>(v)); });
 }
@@ -260,6 +288,27 @@ void MainWindow::buildMenus() {
   merge->addAction(tr("Re-&run the methods"), session_, &SessionController::rerun, QKeySequence(tr("Ctrl+R")));
   merge->addAction(tr("&Cancel running work"), tasks_, &TaskRunner::cancel, QKeySequence(tr("Esc")));
 
+  QMenu* robot = menuBar()->addMenu(tr("&Robot"));
+  robot->addAction(tr("&Connect to robot…"), this, &MainWindow::chooseAndConnect, QKeySequence(tr("Ctrl+K")));
+  disconnect_action_ = robot->addAction(tr("&Disconnect"), this, &MainWindow::disconnectFromRobot);
+  robot->addSeparator();
+  scan_now_action_ = robot->addAction(tr("&Scan now"), this, &MainWindow::scanNow, QKeySequence(tr("Ctrl+Shift+K")));
+  scan_now_action_->setToolTip(tr("The robot's next scan is used, whatever the scan spacing says"));
+  merge_now_action_ = robot->addAction(tr("&Merge now"), this, &MainWindow::mergeNow, QKeySequence(tr("Ctrl+Shift+M")));
+  merge_now_action_->setToolTip(tr("The robot merges its newest scan into the map now (ICP)"));
+  robot->addSeparator();
+  open_recording_action_ = robot->addAction(tr("&Open the recorded session"), this, &MainWindow::openRecordedSession);
+  auto_open_action_ = robot->addAction(tr("Open the recording when the run &ends"));
+  auto_open_action_->setCheckable(true);
+  auto_open_action_->setChecked(QSettings().value(QStringLiteral("robot/auto_open"), true).toBool());
+  connect(auto_open_action_, &QAction::toggled, this,
+          [](bool on) { QSettings().setValue(QStringLiteral("robot/auto_open"), on); });
+  auto* robot_bar = addToolBar(tr("Robot"));
+  robot_bar->setObjectName(QStringLiteral("robot-toolbar"));
+  robot_bar->addAction(scan_now_action_);
+  robot_bar->addAction(merge_now_action_);
+  refreshLiveActions();
+
   QMenu* help = menuBar()->addMenu(tr("&Help"));
   help->addAction(tr("&About"), this, [this] {
     QMessageBox::about(this, tr("About TILAM Inspector"),
@@ -287,9 +336,40 @@ void MainWindow::buildControllers() {
     showView(model_.view().view, model_.view().scan);
     log(tr("re-run done"));
   });
+  connect(live_, &LiveController::scenesReady, this, [this](std::vector<Scene> scenes, bool first) {
+    if (!live_mode_) return;
+    showScenes(std::move(scenes), !first);
+    emit viewShown();
+  });
+  connect(live_, &LiveController::logged, this, &MainWindow::log);
+  connect(live_, &LiveController::linkChanged, this, [this](live::LinkState state, const QString& message) {
+    const QString what = state == live::LinkState::Connected    ? tr("connected to %1").arg(live_->url())
+                         : state == live::LinkState::Connecting ? tr("connecting to %1").arg(live_->url())
+                                                                : tr("link to %1 lost").arg(live_->url());
+    log(message.isEmpty() ? what : what + QStringLiteral(": ") + message);
+    link_label_->setText(linkText());
+    refreshLiveActions();
+  });
+  connect(live_, &LiveController::serviceReplied, this, [this](const QString& name, bool ok, const QString& m) {
+    log(tr("%1: %2").arg(name, ok ? m : tr("failed: %1").arg(m)));
+    statusBar()->showMessage(ok ? m : tr("%1 failed: %2").arg(name, m), 8000);
+    emit serviceReplied(name, ok, m);
+  });
+  connect(live_, &LiveController::runEnded, this, [this](const QString& state, const QString& record_dir) {
+    const bool here =
+        !record_dir.isEmpty() && QFileInfo(QDir(record_dir).filePath(QStringLiteral("session.json"))).isFile();
+    recording_ = here ? record_dir : QString();
+    log(tr("the robot's run %1").arg(state) + (record_dir.isEmpty() ? tr("; it did not record")
+                                               : here
+                                                   ? tr("; its recording: %1").arg(record_dir)
+                                                   : tr("; its recording %1 is not on this machine").arg(record_dir)));
+    refreshLiveActions();
+    if (here && auto_open_action_->isChecked()) openRecordedSession();
+  });
   connect(merge_, &MergeController::changed, this, &MainWindow::refreshMergePanel);
   connect(merge_, &MergeController::mapChanged, this, &MainWindow::showInteractiveMap);
   connect(merge_, &MergeController::proposed, this, [this] {
+    ++view_generation_;
     view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(ViewKind::Merge)));
     showScenes(mergeScenes(*model_.merge().pending()));
   });
@@ -297,7 +377,100 @@ void MainWindow::buildControllers() {
 
 void MainWindow::openPath(const QString& path) { session_->openPath(path); }
 
+void MainWindow::connectToRobot(const live::LiveClientSettings& settings) {
+  if (Status s = live_->connectTo(settings); !s) return showError(tr("Cannot connect to the robot"), q(s.message()));
+  recording_.clear();
+  live_color_.reset();
+  setLiveMode(true);
+  setWindowTitle(tr("TILAM Inspector — robot %1").arg(live_->url()));
+  const ViewKind view = model_.view().view == ViewKind::Merge ? ViewKind::Map : model_.view().view;
+  view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(view)));
+  live_->setView(view, std::nullopt);
+}
+
+void MainWindow::chooseAndConnect() {
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("Connect to robot"));
+  auto* form = new QFormLayout(&dialog);
+  QSettings settings;
+  auto* host = new QLineEdit(settings.value(QStringLiteral("robot/host"), QStringLiteral("127.0.0.1")).toString());
+  auto* port = new QSpinBox;
+  port->setRange(1, 65535);
+  port->setValue(settings.value(QStringLiteral("robot/port"), 8765).toInt());
+  auto* token = new QLineEdit;
+  token->setEchoMode(QLineEdit::Password);
+  token->setPlaceholderText(tr("the robot's --token (none on loopback)"));
+  form->addRow(tr("Host"), host);
+  form->addRow(tr("Port"), port);
+  form->addRow(tr("Token"), token);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel);
+  buttons->button(QDialogButtonBox::Ok)->setText(tr("Connect"));
+  connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+  connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  form->addRow(buttons);
+  if (dialog.exec() != QDialog::Accepted) return;
+  settings.setValue(QStringLiteral("robot/host"), host->text().trimmed());  // never the token
+  settings.setValue(QStringLiteral("robot/port"), port->value());
+  live::LiveClientSettings client;
+  client.host = host->text().trimmed().toStdString();
+  client.port = static_cast<std::uint16_t>(port->value());
+  client.token = token->text().toStdString();
+  connectToRobot(client);
+}
+
+void MainWindow::disconnectFromRobot() {
+  live_->disconnectFromRobot();
+  refreshLiveActions();
+  link_label_->setText(linkText());
+}
+
+void MainWindow::scanNow() { live_->callService(QString::fromLatin1(kScanNowService)); }
+
+void MainWindow::mergeNow() { live_->callService(QString::fromLatin1(kMergeNowService)); }
+
+void MainWindow::openRecordedSession() {
+  if (recording_.isEmpty()) return statusBar()->showMessage(tr("No recording of the robot on this machine"), 5000);
+  openPath(recording_);
+}
+
+QString MainWindow::linkText() const { return live_->statusLine(); }
+
+void MainWindow::setLiveMode(bool on) {
+  live_mode_ = on;
+  link_label_->setVisible(on);
+  if (on)
+    link_timer_->start();
+  else
+    link_timer_->stop();
+  ++view_generation_;  // a file view still building is not shown
+  refreshLiveActions();
+  if (on) {
+    tree_->clear();
+    auto* root = new QTreeWidgetItem(tree_, QStringList(tr("robot %1").arg(live_->url())));
+    for (const auto& [view, text] : {std::pair{ViewKind::Map, tr("Live map")},
+                                     {ViewKind::Ground, tr("Newest scan")},
+                                     {ViewKind::Terrain, tr("Newest terrain model")},
+                                     {ViewKind::Trajectory, tr("Trajectory")}}) {
+      auto* it = new QTreeWidgetItem(root, QStringList(text));
+      it->setData(0, kViewRole, static_cast<int>(view));
+    }
+    tree_->expandAll();
+  }
+}
+
+void MainWindow::refreshLiveActions() {
+  const bool linked = live_->connected();
+  disconnect_action_->setEnabled(linked);
+  scan_now_action_->setEnabled(linked);
+  merge_now_action_->setEnabled(linked);
+  open_recording_action_->setEnabled(!recording_.isEmpty());
+}
+
 void MainWindow::documentShown(const QString& path) {
+  if (live_mode_) {
+    live_->disconnectFromRobot();
+    setLiveMode(false);
+  }
   const inspector::InspectorDocument& doc = *model_.document();
   setWindowTitle(tr("TILAM Inspector — %1").arg(QFileInfo(path).fileName()));
   rebuildTree();
@@ -358,9 +531,11 @@ void MainWindow::rebuildTree() {
   tree_->expandAll();
 }
 
-void MainWindow::showScenes(std::vector<Scene> scenes) {
+void MainWindow::showScenes(std::vector<Scene> scenes, bool keep_camera) {
   if (scenes.size() == 2)
     view_->setSplitScenes(std::move(scenes[0]), std::move(scenes[1]));
+  else if (keep_camera)
+    view_->updateScene(std::move(scenes.front()));
   else
     view_->setScene(std::move(scenes.front()));
   view_->setPointSize(static_cast<float>(point_size_->value()));
@@ -368,6 +543,17 @@ void MainWindow::showScenes(std::vector<Scene> scenes) {
 }
 
 void MainWindow::showView(ViewKind view, int scan) {
+  if (live_mode_) {
+    if (view == ViewKind::Merge) {
+      statusBar()->showMessage(tr("The robot merges its scans itself: Robot ▸ Merge now asks it to"), 8000);
+      view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(live_->view())));
+      return;
+    }
+    view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(view)));
+    live_color_.reset();
+    live_->setView(view, std::nullopt);
+    return;
+  }
   if (!model_.document()) return;
   ViewRequest request;
   request.view = view;
@@ -377,11 +563,21 @@ void MainWindow::showView(ViewKind view, int scan) {
   model_.setShowingInteractiveMap(false);
   // ICP: in the background, like any merge.
   if (view == ViewKind::Merge) return mergeScans(inspector::InspectorModel::mergeViewSource(scan), -1);
-  Result<std::vector<Scene>> scenes = buildView(*model_.document(), model_.runs(), request, parameters_->settings());
-  if (!scenes) return showError(tr("Cannot show the %1 view").arg(q(toString(view))), q(scenes.message()));
-  model_.setView(request);
-  showScenes(std::move(*scenes));
-  refreshProfile(scan);
+  // The scenes are built on the worker from shared, read-only handles: the GUI thread goes on meanwhile.
+  const std::uint64_t generation = ++view_generation_;
+  scene_builder_->request(
+      [document = model_.sharedDocument(), runs = model_.runs(), request, settings = parameters_->settings()] {
+        return buildView(*document, runs, request, settings);
+      },
+      [this, generation, request](SceneBuilder::Scenes scenes) {
+        if (generation != view_generation_) return;  // a newer view was asked for
+        if (!scenes)
+          return showError(tr("Cannot show the %1 view").arg(q(toString(request.view))), q(scenes.message()));
+        model_.setView(request);
+        showScenes(std::move(*scenes));
+        refreshProfile(request.scan);
+        emit viewShown();
+      });
 }
 
 void MainWindow::refreshLayers() {
@@ -448,6 +644,7 @@ void MainWindow::showInteractiveMap() {
       log(tr("the interactive map starts with the first merge (Ctrl+M)"));
     return;
   }
+  ++view_generation_;
   model_.setShowingInteractiveMap(true);
   ViewRequest view = model_.view();
   view.view = ViewKind::Map;
@@ -485,6 +682,7 @@ void MainWindow::log(const QString& line) {
 
 void MainWindow::closeEvent(QCloseEvent* event) {
   tasks_->cancel();
+  live_->disconnectFromRobot();
   QSettings settings;
   settings.setValue(QStringLiteral("window/geometry"), saveGeometry());
   settings.setValue(QStringLiteral("window/state"), saveState());

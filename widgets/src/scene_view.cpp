@@ -303,6 +303,7 @@ struct SceneView::Impl {
   float point_size_px = 0.0f;  // 0: each layer's own
   std::size_t lod_threshold = kDefaultLodThreshold;
   bool lod_on = false;
+  bool keep_camera = false;  // the next rebuild keeps the camera (updateScene)
   CameraPreset preset = CameraPreset::ThreeQuarter;
 
   struct LayerActors {
@@ -367,6 +368,13 @@ void SceneView::setScene(Scene scene) {
   impl_->scenes.clear();
   impl_->scenes.push_back(std::move(scene));
   impl_->preset = impl_->scenes.front().camera;
+  rebuild();
+}
+
+void SceneView::updateScene(Scene scene) {
+  if (impl_->renderers.empty() || impl_->scenes.size() != 1) return setScene(std::move(scene));
+  impl_->scenes.front() = std::move(scene);
+  impl_->keep_camera = true;
   rebuild();
 }
 
@@ -510,6 +518,24 @@ void SceneView::setCameraPreset(CameraPreset preset) {
 void SceneView::rebuild() {
   const auto build_start = std::chrono::steady_clock::now();
   Impl& d = *impl_;
+  // The camera of a kept view, in world coordinates (the shift moves with the scene's bounds).
+  struct KeptCamera {
+    Eigen::Vector3d position_W, focal_W, up;
+    double view_angle_deg = 30.0;
+  };
+  std::optional<KeptCamera> kept;
+  if (d.keep_camera && !d.renderers.empty()) {
+    vtkCamera* camera = d.renderers.front()->GetActiveCamera();
+    KeptCamera k;
+    camera->GetPosition(k.position_W.data());
+    camera->GetFocalPoint(k.focal_W.data());
+    camera->GetViewUp(k.up.data());
+    k.view_angle_deg = camera->GetViewAngle();
+    k.position_W += d.shift;
+    k.focal_W += d.shift;
+    kept = k;
+  }
+  d.keep_camera = false;
   for (auto& renderer : d.renderers) d.window->RemoveRenderer(renderer);
   d.renderers.clear();
   d.layers.clear();
@@ -685,7 +711,18 @@ void SceneView::rebuild() {
   setInteractiveLod(any_lod);
   d.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
   const auto render_start = std::chrono::steady_clock::now();
-  setCameraPreset(d.preset);
+  if (kept && !d.renderers.empty()) {
+    vtkCamera* camera = d.renderers.front()->GetActiveCamera();
+    const Eigen::Vector3d position = kept->position_W - d.shift, focal = kept->focal_W - d.shift;
+    camera->SetPosition(position.data());
+    camera->SetFocalPoint(focal.data());
+    camera->SetViewUp(kept->up.data());
+    camera->SetViewAngle(kept->view_angle_deg);
+    for (auto& renderer : d.renderers) renderer->ResetCameraClippingRange();
+    d.window->Render();
+  } else {
+    setCameraPreset(d.preset);
+  }
   d.window->WaitForCompletion();
   d.first_frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
   if (any_lod) {

@@ -1,6 +1,7 @@
 #pragma once
 // The inspector's main window: session tree, 3D view, parameters, merge workflow, profile plot, log, export.
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 
@@ -9,7 +10,9 @@
 
 #include "tilam/core/pipeline/map_builder.h"
 #include "tilam/inspector/inspector_model.h"
+#include "tilam/live/live_client.h"
 
+class QAction;
 class QComboBox;
 class QDoubleSpinBox;
 class QLabel;
@@ -17,22 +20,27 @@ class QListWidget;
 class QPlainTextEdit;
 class QProgressBar;
 class QPushButton;
+class QTimer;
 class QTreeWidget;
 
 namespace tilam::widgets {
 
 class ExportController;
+class LiveController;
 class MergeController;
 class MergePanel;
 class ParametersPanel;
 class ProfileChart;
+class SceneBuilder;
 class SceneView;
 class SessionController;
 class TaskRunner;
 
-/// The main window. Wires the model (inspector::InspectorModel), its controllers (session, merge, export) and the
-/// views; it decides nothing itself. Opening, re-running, merging and exporting run on the TaskRunner's worker
-/// thread; the GUI thread only builds scenes and renders. GUI thread only.
+/// The main window. Wires the model (inspector::InspectorModel), its controllers (session, merge, export, live)
+/// and the views; it decides nothing itself. Opening, re-running, merging and exporting run on the TaskRunner's
+/// worker thread, the views' scenes are built on a SceneBuilder's; the GUI thread swaps them in and renders.
+/// Live mode (connectToRobot) shows a robot's stream in the same views until it disconnects or a document is
+/// opened. GUI thread only.
 class MainWindow : public QMainWindow {
   Q_OBJECT
 
@@ -43,8 +51,26 @@ class MainWindow : public QMainWindow {
   /// Opens a session directory or a cloud file in the background, then runs the three methods on a session.
   /// A failure shows an error dialog and keeps what was open.
   void openPath(const QString& path);
-  /// Shows a view of the open document (scan < 0: the view's default).
+  /// Shows a view of the open document (scan < 0: the view's default), or of the robot in live mode. The scenes
+  /// are built in the background: viewShown follows.
   void showView(inspector::ViewKind view, int scan = -1);
+
+  // Live mode.
+  /// Connects to a robot (tilam-robot or any server of its topics) and shows its map; reconnects by itself.
+  /// A bad setting shows an error.
+  void connectToRobot(const live::LiveClientSettings& settings);
+  /// Asks for host, port and token, then connects.
+  void chooseAndConnect();
+  void disconnectFromRobot();
+  /// The robot's services: take the next scan whatever the spacing; merge the newest scan into the map now.
+  void scanNow();
+  void mergeNow();
+  /// Opens the session the robot recorded (when it is on this machine).
+  void openRecordedSession();
+  bool liveMode() const { return live_mode_; }
+  LiveController* live() const { return live_; }
+  /// The text of the robot's link in the status bar.
+  QString linkText() const;
 
   // The merge workflow (the Merge panel's buttons call these).
   /// Proposes the smallest unmerged scan against the interactive map (started from the TILAM run).
@@ -65,6 +91,8 @@ class MainWindow : public QMainWindow {
 
   SceneView* sceneView() const { return view_; }
   TaskRunner* tasks() const { return tasks_; }
+  /// Builds the file views' scenes (busy() until the view shows them).
+  SceneBuilder* sceneBuilder() const { return scene_builder_; }
   const inspector::InspectorModel& model() const { return model_; }
   const inspector::InspectorDocument* document() const { return model_.document(); }
   const std::optional<MapBuilder>& interactiveMap() const { return model_.merge().builder(); }
@@ -77,6 +105,10 @@ class MainWindow : public QMainWindow {
   /// A background task finished: its continuation ran (the view shows its outcome).
   void taskFinished(const QString& title, bool cancelled);
   void errorShown(const QString& message);
+  /// The view shows the scenes of the last showView (or of the newest live update).
+  void viewShown();
+  /// A robot's service replied (Scan now, Merge now).
+  void serviceReplied(const QString& name, bool ok, const QString& message);
 
  protected:
   void closeEvent(QCloseEvent* event) override;
@@ -93,7 +125,10 @@ class MainWindow : public QMainWindow {
   void refreshProfile(int scan);
   void refreshMergePanel();
   void showInteractiveMap();
-  void showScenes(std::vector<inspector::Scene> scenes);
+  /// keep_camera: the camera stays where it is (live updates of one view).
+  void showScenes(std::vector<inspector::Scene> scenes, bool keep_camera = false);
+  void setLiveMode(bool on);
+  void refreshLiveActions();
   void showError(const QString& title, const QString& message);
   /// A background task's error: a dialog, unless the operator cancelled the task (then a log line).
   void taskFailed(const QString& title, const QString& message);
@@ -110,6 +145,19 @@ class MainWindow : public QMainWindow {
   SessionController* session_ = nullptr;
   MergeController* merge_ = nullptr;
   ExportController* export_ = nullptr;
+  LiveController* live_ = nullptr;
+  SceneBuilder* scene_builder_ = nullptr;
+  std::uint64_t view_generation_ = 0;  // a file view's scenes are shown only if no newer view was asked for
+  bool live_mode_ = false;
+  std::optional<inspector::ColorMode> live_color_;  // the colour the operator chose for the live view
+  QString recording_;                               // the robot's recording, when it is on this machine
+  QLabel* link_label_ = nullptr;
+  QTimer* link_timer_ = nullptr;
+  QAction* disconnect_action_ = nullptr;
+  QAction* scan_now_action_ = nullptr;
+  QAction* merge_now_action_ = nullptr;
+  QAction* open_recording_action_ = nullptr;
+  QAction* auto_open_action_ = nullptr;
   QTreeWidget* tree_ = nullptr;
   QListWidget* layers_ = nullptr;
   QPlainTextEdit* log_ = nullptr;

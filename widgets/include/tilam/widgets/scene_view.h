@@ -28,6 +28,9 @@ class SceneView : public QWidget {
 
   /// Shows `scene` alone, in place of what was shown, with the scene's camera preset.
   void setScene(inspector::Scene scene);
+  /// Shows `scene` in place of what was shown, the camera staying where it is (a live view's next state): as
+  /// setScene when nothing is shown yet.
+  void updateScene(inspector::Scene scene);
   /// Shows `left` and `right` side by side with a shared camera (the preset of `left`).
   void setSplitScenes(inspector::Scene left, inspector::Scene right);
   /// Shows one cloud in world coordinates (convenience for a single cloud file).
