@@ -48,7 +48,7 @@ configure_file(bench_peers/open3d_registration.py ${CMAKE_CURRENT_BINARY_DIR}/op
 # tilam-inspector: the desktop application.
 add_executable(tilam-inspector inspector/main.cpp inspector/render_bench.cpp)
 tilam_target_defaults(tilam-inspector)
-target_link_libraries(tilam-inspector PRIVATE tilam::io tilam::inspector tilam::widgets tilam_app_common CLI11::CLI11
+target_link_libraries(tilam-inspector PRIVATE tilam::io tilam::inspector tilam::live tilam::widgets tilam_app_common CLI11::CLI11
                                               nlohmann_json::nlohmann_json VTK::GUISupportQt)
 
 install(TARGETS tilam tilam-inspector RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

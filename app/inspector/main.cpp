@@ -2,6 +2,7 @@
 //   tilam-inspector [PATH]                                         opens the window (on PATH if given)
 //   tilam-inspector PATH --view V [--scan N] [--method M] --screenshot OUT.png [--size WxH]
 //                                                                  renders one view to PNG and exits
+//   tilam-inspector --connect HOST:PORT [--token T]                watches a robot live (tilam-robot)
 #include <cstdlib>
 #include <iostream>
 #include <regex>
@@ -15,11 +16,15 @@
 #include <QByteArray>
 #include <QEventLoop>
 #include <QSurfaceFormat>
+#include <QTimer>
 
 #include "inspector/render_bench.h"
 #include "tilam/app/version.h"
 #include "tilam/inspector/scenes.h"
 #include "tilam/io/atomic_file.h"
+#include "tilam/live/endpoint.h"
+#include "tilam/widgets/live_controller.h"
+#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/main_window.h"
 #include "tilam/widgets/scene_view.h"
 
@@ -38,6 +43,8 @@ struct Options {
   std::string path, view = "map", method = "tilam", terrain = "surface", color, camera, screenshot, size = "1280x800";
   int scan = -1;
   std::string window_screenshot;
+  std::string connect, token;
+  double live_timeout_s = 600.0;
   std::string bench, bench_json;
   std::size_t bench_points = 10'000'000;
 };
@@ -64,14 +71,9 @@ int renderView(const Options& o, ViewRequest request, const PipelineSettings& ba
   return 0;
 }
 
-// Opens `path` in `window`, waits for it to load, and writes the whole window as PNG (atomically).
-int grabWindow(MainWindow& window, const std::string& path, const std::string& png) {
-  QEventLoop loop;
-  QObject::connect(&window, &MainWindow::documentOpened, &loop, &QEventLoop::quit);
-  QObject::connect(&window, &MainWindow::errorShown, &loop, &QEventLoop::quit);
-  window.openPath(QString::fromStdString(path));
-  loop.exec();
-  if (!window.lastError().isEmpty()) return fail(window.lastError().toStdString());
+// Writes the window as PNG once its view is built (atomically).
+int writeWindowPng(MainWindow& window, const std::string& png, const std::string& what) {
+  while (window.sceneBuilder()->busy()) QApplication::processEvents(QEventLoop::WaitForMoreEvents);
   QApplication::processEvents();
   // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
   QByteArray bytes;
@@ -81,9 +83,43 @@ int grabWindow(MainWindow& window, const std::string& path, const std::string& p
   if (Status s = writeFileAtomically(png, std::string_view(bytes.constData(), static_cast<std::size_t>(bytes.size())));
       !s)
     return fail(s.message());
-  std::cout << "wrote " << png << " (the main window on " << path << ")\n";
+  std::cout << "wrote " << png << " (" << what << ")\n";
   return 0;
 }
+
+// Opens `path` in `window`, waits for it to load, and writes the whole window as PNG (atomically).
+int grabWindow(MainWindow& window, const std::string& path, const std::string& png) {
+  QEventLoop loop;
+  QObject::connect(&window, &MainWindow::documentOpened, &loop, &QEventLoop::quit);
+  QObject::connect(&window, &MainWindow::errorShown, &loop, &QEventLoop::quit);
+  window.openPath(QString::fromStdString(path));
+  loop.exec();
+  if (!window.lastError().isEmpty()) return fail(window.lastError().toStdString());
+  return writeWindowPng(window, png, "the main window on " + path);
+}
+
+// Watches the robot until its run ends and the view shows the final state (at most timeout_s), then writes the
+// window as PNG.
+int grabLiveWindow(MainWindow& window, const live::LiveClientSettings& robot, double timeout_s,
+                   const std::string& png) {
+  QEventLoop loop;
+  bool ended = false;
+  QObject::connect(&window, &MainWindow::robotRunEnded, &loop, [&] { ended = true; });
+  QObject::connect(&window, &MainWindow::viewShown, &loop, [&] {
+    if (ended) loop.quit();
+  });
+  QObject::connect(&window, &MainWindow::errorShown, &loop, &QEventLoop::quit);
+  QTimer::singleShot(static_cast<int>(1000.0 * timeout_s), &loop, &QEventLoop::quit);
+  window.setOpenRecordingWhenRunEnds(false);
+  window.connectToRobot(robot);
+  loop.exec();
+  if (!window.lastError().isEmpty()) return fail(window.lastError().toStdString());
+  if (!ended)
+    return fail("the robot's run did not end within " + std::to_string(static_cast<int>(timeout_s)) +
+                " s (--live-timeout-s); the link: " + window.linkText().toStdString());
+  return writeWindowPng(window, png, "the main window watching " + window.live()->url().toStdString());
+}
+
 
 }  // namespace
 
@@ -115,6 +151,15 @@ int main(int argc, char** argv) {
   cli.add_option("--window-screenshot", o.window_screenshot,
                  "Open PATH in the main window (panels, tree, plot and view), wait until it is loaded, write the "
                  "window as PNG and exit");
+  cli.add_option("--connect", o.connect,
+                 "Watch a robot live: HOST:PORT where tilam-robot listens (its --listen, e.g. 127.0.0.1:8765). The "
+                 "views show its stream; it reconnects by itself; Robot > Scan now / Merge now call its services");
+  cli.add_option("--token", o.token,
+                 "The robot's access token (--connect). Other users can read a command line: prefer the "
+                 "TILAM_ROBOT_TOKEN environment variable, or the Connect dialog");
+  cli.add_option("--live-timeout-s", o.live_timeout_s,
+                 "--connect with --window-screenshot: the longest wait for the robot's run to end")
+      ->capture_default_str();
   cli.add_option("--size", o.size, "Size of the rendered view, WIDTHxHEIGHT pixels")->capture_default_str();
   cli.add_option("--bench", o.bench,
                  "Measure instead of showing: 'render' (first frame and frame times of a large map, full and LOD) "
@@ -153,8 +198,20 @@ int main(int argc, char** argv) {
   }
   if (!o.camera.empty() && !cameraPresetFromString(o.camera))
     return (std::cerr << "--camera: unknown preset '" << o.camera << "' (expected 3/4, top, side or follow)\n", 2);
-  if ((!o.screenshot.empty() || !o.window_screenshot.empty()) && o.path.empty())
-    return (std::cerr << "--screenshot and --window-screenshot need a PATH\n", 2);
+  if (!o.screenshot.empty() && o.path.empty()) return (std::cerr << "--screenshot needs a PATH\n", 2);
+  if (!o.window_screenshot.empty() && o.path.empty() == o.connect.empty())
+    return (std::cerr << "--window-screenshot needs a PATH or --connect (one of them)\n", 2);
+  live::LiveClientSettings robot;
+  if (!o.connect.empty()) {
+    Result<live::Endpoint> endpoint = live::parseEndpoint(o.connect);
+    if (!endpoint) return (std::cerr << "--connect " << endpoint.message() << "\n", 2);
+    if (endpoint->port == 0) return (std::cerr << "--connect '" << o.connect << "': port 0 is not a robot's port\n", 2);
+    robot.host = endpoint->host;
+    robot.port = endpoint->port;
+    const char* token = std::getenv("TILAM_ROBOT_TOKEN");
+    robot.token = !o.token.empty() ? o.token : token ? token : "";
+  }
+  if (!(o.live_timeout_s > 0.0)) return (std::cerr << "--live-timeout-s must be positive\n", 2);
   if (!o.bench.empty() && o.bench != "render" && o.bench != "gui-latency")
     return (std::cerr << "--bench: expected render or gui-latency, got '" << o.bench << "'\n", 2);
   if (std::getenv("DISPLAY") == nullptr && std::getenv("WAYLAND_DISPLAY") == nullptr)
@@ -174,7 +231,10 @@ int main(int argc, char** argv) {
   MainWindow window;
   window.resize(width, height);
   window.show();
-  if (!o.window_screenshot.empty()) return grabWindow(window, o.path, o.window_screenshot);
+  if (!o.window_screenshot.empty())
+    return o.connect.empty() ? grabWindow(window, o.path, o.window_screenshot)
+                             : grabLiveWindow(window, robot, o.live_timeout_s, o.window_screenshot);
   if (!o.path.empty()) window.openPath(QString::fromStdString(o.path));
+  if (!o.connect.empty()) window.connectToRobot(robot);
   return QApplication::exec();
 }

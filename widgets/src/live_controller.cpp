@@ -164,8 +164,11 @@ void LiveController::rebuild() {
         build_running_ = false;
         built_revision_ = revision;
         if (scenes) {
+          // The camera takes the view's preset until the view has points or a surface to frame.
+          const inspector::Scene& front = scenes->front();
+          const bool framed = !front.clouds.empty() || !front.surfaces.empty();
           emit scenesReady(std::move(*scenes), first_);
-          first_ = false;
+          if (framed) first_ = false;
         } else {
           emit logged(q(scenes.message()));
         }

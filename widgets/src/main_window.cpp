@@ -301,7 +301,7 @@ void MainWindow::buildMenus() {
   auto_open_action_ = robot->addAction(tr("Open the recording when the run &ends"));
   auto_open_action_->setCheckable(true);
   auto_open_action_->setChecked(QSettings().value(QStringLiteral("robot/auto_open"), true).toBool());
-  connect(auto_open_action_, &QAction::toggled, this,
+  connect(auto_open_action_, &QAction::triggered, this,
           [](bool on) { QSettings().setValue(QStringLiteral("robot/auto_open"), on); });
   auto* robot_bar = addToolBar(tr("Robot"));
   robot_bar->setObjectName(QStringLiteral("robot-toolbar"));
@@ -343,10 +343,10 @@ void MainWindow::buildControllers() {
   });
   connect(live_, &LiveController::logged, this, &MainWindow::log);
   connect(live_, &LiveController::linkChanged, this, [this](live::LinkState state, const QString& message) {
-    const QString what = state == live::LinkState::Connected    ? tr("connected to %1").arg(live_->url())
-                         : state == live::LinkState::Connecting ? tr("connecting to %1").arg(live_->url())
-                                                                : tr("link to %1 lost").arg(live_->url());
-    log(message.isEmpty() ? what : what + QStringLiteral(": ") + message);
+    if (state == live::LinkState::Connected)
+      log(tr("connected to %1").arg(live_->url()));
+    else if (state == live::LinkState::Disconnected)
+      log(tr("link to %1 lost: %2; reconnecting").arg(live_->url(), message));
     link_label_->setText(linkText());
     refreshLiveActions();
   });
@@ -364,6 +364,8 @@ void MainWindow::buildControllers() {
                                                    ? tr("; its recording: %1").arg(record_dir)
                                                    : tr("; its recording %1 is not on this machine").arg(record_dir)));
     refreshLiveActions();
+    link_label_->setText(linkText());
+    emit robotRunEnded(state);
     if (here && auto_open_action_->isChecked()) openRecordedSession();
   });
   connect(merge_, &MergeController::changed, this, &MainWindow::refreshMergePanel);
@@ -381,6 +383,7 @@ void MainWindow::connectToRobot(const live::LiveClientSettings& settings) {
   if (Status s = live_->connectTo(settings); !s) return showError(tr("Cannot connect to the robot"), q(s.message()));
   recording_.clear();
   live_color_.reset();
+  statusBar()->clearMessage();
   setLiveMode(true);
   setWindowTitle(tr("TILAM Inspector — robot %1").arg(live_->url()));
   const ViewKind view = model_.view().view == ViewKind::Merge ? ViewKind::Map : model_.view().view;
@@ -434,6 +437,8 @@ void MainWindow::openRecordedSession() {
 }
 
 QString MainWindow::linkText() const { return live_->statusLine(); }
+
+void MainWindow::setOpenRecordingWhenRunEnds(bool on) { auto_open_action_->setChecked(on); }
 
 void MainWindow::setLiveMode(bool on) {
   live_mode_ = on;

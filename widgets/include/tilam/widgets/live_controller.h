@@ -57,8 +57,8 @@ class LiveController : public QObject {
   int min_rebuild_interval_ms = 200;
 
  signals:
-  /// New scenes of the current view; `first`: the first of this view or connection (the camera takes the
-  /// scene's preset; otherwise it stays where the operator put it).
+  /// New scenes of the current view; `first`: the camera takes the scene's preset (until the view of this
+  /// connection has points or a surface to frame); otherwise it stays where the operator put it.
   void scenesReady(std::vector<inspector::Scene> scenes, bool first);
   void linkChanged(live::LinkState state, const QString& message);
   /// The robot's run ended (its status says finished, stopped or failed); `record_dir` as the robot reports it.

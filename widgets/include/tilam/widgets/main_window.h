@@ -67,6 +67,9 @@ class MainWindow : public QMainWindow {
   void mergeNow();
   /// Opens the session the robot recorded (when it is on this machine).
   void openRecordedSession();
+  /// Whether the recording opens by itself when the robot's run ends (Robot menu; the operator's choice is kept
+  /// in the settings, this call's is not).
+  void setOpenRecordingWhenRunEnds(bool on);
   bool liveMode() const { return live_mode_; }
   LiveController* live() const { return live_; }
   /// The text of the robot's link in the status bar.
@@ -107,6 +110,8 @@ class MainWindow : public QMainWindow {
   void errorShown(const QString& message);
   /// The view shows the scenes of the last showView (or of the newest live update).
   void viewShown();
+  /// The robot's run ended (after the log line and before the recording opens).
+  void robotRunEnded(const QString& state);
   /// A robot's service replied (Scan now, Merge now).
   void serviceReplied(const QString& name, bool ok, const QString& message);
 
