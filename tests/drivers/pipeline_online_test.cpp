@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -175,6 +176,140 @@ TEST(OnlinePipeline, TheIcpTargetIsTheMapNearTheScanAndCroppingChangesNothing) {
   EXPECT_LT(target_cropped.back(), 3 * target_cropped[target_cropped.size() / 2] / 2);
   // And the run still lands on the truth.
   EXPECT_LE((a->trajectory.back().T_W_B.translation() - session.ground_truth.back().T_W_B.translation()).norm(), 0.5);
+}
+
+// Feeds events from `next` on until the pipeline has processed `count` scans; returns the next event's position.
+std::size_t feedUntilScans(OnlinePipeline& pipeline, const Session& session,
+                           const std::vector<sim::SensorEvent>& events, std::size_t next, std::size_t count) {
+  for (; next < events.size() && pipeline.result().scans.size() < count; ++next) {
+    const Status s = feed(pipeline, session, events[next]);
+    EXPECT_TRUE(s) << s.message();
+  }
+  return next;
+}
+
+// The paper scenario stops every 3 m; TILAM's 6 m spacing skips every other stop. A request before a skipped
+// scan is added makes the pipeline use it (an ICP merge like any used scan); the scans before are as in the
+// batch run, which no request touches.
+TEST(OnlinePipeline, ARequestedScanIsUsedWhateverTheSpacing) {
+  const Session session = simulateSession(sim::scenarioConfig("paper", 14).value());
+  const PipelineSettings settings;
+  const Result<PipelineResult> batch = runPipeline(session, settings);
+  ASSERT_TRUE(batch) << batch.message();
+  const auto skipped =
+      std::find_if(batch->scans.begin(), batch->scans.end(), [](const ScanOutcome& o) { return !o.used; });
+  ASSERT_NE(skipped, batch->scans.end());
+  EXPECT_TRUE(std::none_of(batch->scans.begin(), batch->scans.end(), [](const ScanOutcome& o) { return o.requested; }));
+  const int k = skipped->scan_index;
+
+  Result<OnlinePipeline> pipeline = OnlinePipeline::create(session.manifest, settings);
+  ASSERT_TRUE(pipeline) << pipeline.message();
+  for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
+    const bool is_k = e.kind == sim::SensorEvent::Kind::Scan && static_cast<int>(e.index) == k;
+    if (is_k) {
+      pipeline->requestScan();
+      pipeline->requestScan();  // two requests before one scan are one
+      EXPECT_TRUE(pipeline->scanRequested());
+    }
+    ASSERT_TRUE(feed(*pipeline, session, e));
+    if (is_k) {
+      EXPECT_FALSE(pipeline->scanRequested());
+    }
+  }
+  ASSERT_TRUE(pipeline->finish());
+  const PipelineResult& online = pipeline->result();
+  ASSERT_EQ(online.scans.size(), batch->scans.size());
+  for (std::size_t i = 0; i < online.scans.size(); ++i) {
+    const ScanOutcome& o = online.scans[i];
+    if (o.scan_index < k) {
+      EXPECT_EQ(o.used, batch->scans[i].used) << "scan " << o.scan_index;
+      EXPECT_TRUE(o.T_W_B.isApprox(batch->scans[i].T_W_B, 1e-12)) << "scan " << o.scan_index;
+    } else if (o.scan_index == k) {
+      EXPECT_TRUE(o.used);
+      EXPECT_TRUE(o.requested);
+      ASSERT_TRUE(o.registration.has_value());
+      EXPECT_TRUE(o.merged) << o.registration->rejection_reason;
+      EXPECT_LT(o.odometry_distance_m, (1.0 - settings.scan_spacing_tolerance) * settings.tilam_spacing_m);
+    } else {
+      EXPECT_FALSE(o.requested) << "scan " << o.scan_index;
+    }
+  }
+  EXPECT_TRUE(std::any_of(online.map_W.line.begin(), online.map_W.line.end(), [&](int l) { return l == k; }));
+}
+
+// Dead reckoning from a start 0.36 m off (the first scan still defines W): a skipped scan merged on request is
+// registered against the first scan, which lands it near the simulator's truth, far closer than its prior.
+TEST(OnlinePipeline, MergeLatestRegistersASkippedScanNearTheTruth) {
+  const Session session = simulateSession(sim::scenarioConfig("paper", 15).value());
+  PipelineSettings settings;
+  settings.method = LocalizationMethod::Odometry;
+  settings.icp_slam_spacing_m = 6.0;  // odometry uses every other stop
+  settings.initial_position_error_m = Eigen::Vector3d(0.3, -0.2, 0.0);
+  Result<OnlinePipeline> pipeline = OnlinePipeline::create(session.manifest, settings);
+  ASSERT_TRUE(pipeline) << pipeline.message();
+  const Result<MergeOutcome> too_early = pipeline->mergeLatest();
+  ASSERT_FALSE(too_early);
+  EXPECT_NE(too_early.message().find("no scan has been processed yet"), std::string::npos) << too_early.message();
+
+  const std::vector<sim::SensorEvent> events = sim::arrivalOrder(session);
+  std::size_t next = feedUntilScans(*pipeline, session, events, 0, 1);
+  const Result<MergeOutcome> first = pipeline->mergeLatest();
+  ASSERT_FALSE(first);
+  EXPECT_NE(first.message().find("scan 0 is already in the map"), std::string::npos) << first.message();
+
+  next = feedUntilScans(*pipeline, session, events, next, 2);
+  ASSERT_EQ(pipeline->result().scans.size(), 2u);
+  const ScanOutcome before = pipeline->result().scans[1];
+  ASSERT_FALSE(before.used);
+  ASSERT_FALSE(before.merged);
+  const std::size_t map_before = pipeline->mapSize();
+  const std::size_t poses_before = pipeline->result().trajectory.size();
+  const Eigen::Isometry3d ekf_before = pipeline->result().trajectory.back().T_W_B;
+
+  const Result<MergeOutcome> merge = pipeline->mergeLatest();
+  ASSERT_TRUE(merge) << merge.message();
+  EXPECT_EQ(merge->scan_index, before.scan_index);
+  ASSERT_TRUE(merge->registration.accepted) << merge->registration.rejection_reason;
+  const ScanOutcome& after = pipeline->result().scans[1];
+  EXPECT_TRUE(after.merged);
+  EXPECT_TRUE(after.merged_on_request);
+  EXPECT_FALSE(after.used);
+  ASSERT_TRUE(after.registration.has_value());
+  EXPECT_GT(after.num_ground, 0u);
+  EXPECT_EQ(after.num_ground + after.num_non_ground, after.num_points);
+
+  // Truth at the scan's time; the prior is dead reckoning from the wrong start.
+  const std::optional<Eigen::Isometry3d> truth = interpolatePose(session.ground_truth, after.t_s);
+  ASSERT_TRUE(truth.has_value());
+  const double prior_error = (after.T_W_B_prior.translation() - truth->translation()).norm();
+  const double merged_error = (after.T_W_B.translation() - truth->translation()).norm();
+  EXPECT_GT(prior_error, 0.25);
+  EXPECT_LT(merged_error, 0.1);
+  EXPECT_LT(merged_error, prior_error / 3.0);
+
+  // The map grew by the voxels this scan opened (a voxel keeps the line of the scan that opened it), and the
+  // newest scan is this one at its registered pose. The EKF is not corrected.
+  const PointCloud map = pipeline->map();
+  const auto opened = static_cast<std::size_t>(std::count(map.line.begin(), map.line.end(), after.scan_index));
+  EXPECT_GT(opened, 0u);
+  EXPECT_EQ(pipeline->mapSize(), map_before + opened);
+  const PointCloud& latest = pipeline->latestScan();
+  ASSERT_EQ(latest.size(), after.num_points);
+  EXPECT_TRUE(std::all_of(latest.line.begin(), latest.line.end(), [&](int l) { return l == after.scan_index; }));
+  EXPECT_EQ(pipeline->result().trajectory.size(), poses_before);
+  EXPECT_EQ(pipeline->result().trajectory.back().T_W_B.matrix(), ekf_before.matrix());
+
+  const Result<MergeOutcome> again = pipeline->mergeLatest();
+  ASSERT_FALSE(again);
+  EXPECT_NE(again.message().find("scan 1 is already in the map"), std::string::npos) << again.message();
+
+  // The run goes on (`after` refers into the growing outcome list); the final map holds the merged scan.
+  const int k = after.scan_index;
+  for (; next < events.size(); ++next) ASSERT_TRUE(feed(*pipeline, session, events[next]));
+  ASSERT_TRUE(pipeline->finish());
+  EXPECT_TRUE(pipeline->result().scans[1].merged_on_request);
+  EXPECT_TRUE(std::any_of(pipeline->result().map_W.line.begin(), pipeline->result().map_W.line.end(),
+                          [&](int l) { return l == k; }));
 }
 
 }  // namespace

@@ -153,8 +153,19 @@ struct OnlinePipeline::Impl {
   struct PendingScan {
     ScanRecord record;
     Scan scan;
+    bool requested = false;  // requestScan() asked for it
   };
   std::deque<PendingScan> scans_waiting;  // in time order, until the IMU reaches the end of their sweep
+  bool scan_requested = false;            // for the next addScan
+  // The newest processed scan, kept for mergeLatest(): its points, outcome, EKF pose and ground split (empty
+  // for a skipped scan, whose split is left until a merge needs it).
+  struct ProcessedScan {
+    Scan scan;
+    std::size_t outcome = 0;
+    Eigen::Isometry3d T_W_B_prior = Eigen::Isometry3d::Identity();
+    std::vector<PointLabel> labels;
+  };
+  std::optional<ProcessedScan> newest;
   double last_scan_t_s = -std::numeric_limits<double>::infinity();
 
   std::optional<PoseEkf> ekf;
@@ -199,14 +210,63 @@ struct OnlinePipeline::Impl {
     return near;
   }
 
-  Status processScan(const ScanRecord& record, const Scan& scan) {
+  // Adds a scan in W (labels, lines set) to the global map and the ICP target.
+  void addToMap(const PointCloud& scan_W, const std::vector<PointLabel>& labels) {
+    map_ground.add(selectLabel(scan_W, labels, PointLabel::Ground, true));
+    const PointCloud non_ground = selectLabel(scan_W, labels, PointLabel::NonGround, true);
+    map_non_ground.add(non_ground);
+    if (target_voxels) {
+      PointCloud bare;
+      bare.points = non_ground.points;
+      target_voxels->add(bare);
+    } else {
+      target_raw.points.insert(target_raw.points.end(), non_ground.points.begin(), non_ground.points.end());
+    }
+  }
+
+  PointCloud mapCloud() const {
+    PointCloud out = map_ground.cloud();
+    const PointCloud non_ground = map_non_ground.cloud();
+    const bool intensity = (out.empty() || out.hasIntensity()) && (non_ground.empty() || non_ground.hasIntensity());
+    out.points.insert(out.points.end(), non_ground.points.begin(), non_ground.points.end());
+    out.intensity.insert(out.intensity.end(), non_ground.intensity.begin(), non_ground.intensity.end());
+    out.line.insert(out.line.end(), non_ground.line.begin(), non_ground.line.end());
+    out.label.insert(out.label.end(), non_ground.label.begin(), non_ground.label.end());
+    if (!intensity) out.intensity.clear();
+    return out;
+  }
+
+  // Ground separation of a scan in W at its EKF pose (eq. 4-5 need z up).
+  Result<std::vector<PointLabel>> classify(const Scan& scan, const Eigen::Isometry3d& T_W_B_prior) const {
+    const Eigen::Isometry3d T_W_L_prior = T_W_B_prior * T_B_L;
+    const PointCloud prior_W = transformed(scan.cloud_L, T_W_L_prior);
+    return classifyGround(prior_W, T_W_L_prior.translation(), T_W_B_prior.translation(), settings.ground);
+  }
+
+  // The ICP of a scan's non-ground points against the map near its EKF pose, from that pose.
+  Result<RegistrationResult> registerScan(const Scan& scan, const std::vector<PointLabel>& labels,
+                                          const Eigen::Isometry3d& T_W_B_prior, const std::string& where) const {
+    const PointCloud source_L = selectLabel(scan.cloud_L, labels, PointLabel::NonGround);
+    Result<RegistrationTarget> target =
+        RegistrationTarget::prepare(targetNear(T_W_B_prior.translation()), settings.registration);
+    if (!target) return target.error().withContext(where + ": map");
+    Result<RegistrationResult> reg = registerClouds(*target, source_L, T_W_B_prior * T_B_L, settings.registration);
+    if (!reg) return reg.error().withContext(where + ": registration");
+    return reg;
+  }
+
+  Status processScan(PendingScan& pending) {
+    const ScanRecord& record = pending.record;
+    const Scan& scan = pending.scan;
     ScanOutcome out;
     out.scan_index = record.index;
     out.t_s = record.t_s;
     out.num_points = scan.cloud_L.size();
     out.odometry_distance_m = distance_since_scan_m;
-    out.used = !any_scan_used || distance_since_scan_m >= min_spacing;
+    out.requested = pending.requested;
+    out.used = !any_scan_used || distance_since_scan_m >= min_spacing || pending.requested;
     if (!out.used) {
+      newest = ProcessedScan{std::move(pending.scan), result.scans.size(), ekf->pose(), {}};
       result.scans.push_back(std::move(out));
       return Status::ok();
     }
@@ -224,12 +284,8 @@ struct OnlinePipeline::Impl {
       out.T_W_B_prior = ekf->pose();
     }
 
-    // Ground separation in W at the EKF pose (eq. 4-5 need z up).
     auto t0 = Clock::now();
-    const Eigen::Isometry3d T_W_L_prior = out.T_W_B_prior * T_B_L;
-    const PointCloud prior_W = transformed(scan.cloud_L, T_W_L_prior);
-    Result<std::vector<PointLabel>> labels =
-        classifyGround(prior_W, T_W_L_prior.translation(), out.T_W_B_prior.translation(), settings.ground);
+    Result<std::vector<PointLabel>> labels = classify(scan, out.T_W_B_prior);
     if (!labels) return labels.error().withContext(where + ": ground separation");
     out.ground_s = secondsSince(t0);
     for (PointLabel l : *labels) (l == PointLabel::Ground ? out.num_ground : out.num_non_ground) += 1;
@@ -241,13 +297,9 @@ struct OnlinePipeline::Impl {
       out.merged = true;
     } else {
       t0 = Clock::now();
-      const PointCloud source_L = selectLabel(scan.cloud_L, *labels, PointLabel::NonGround);
-      Result<RegistrationTarget> target =
-          RegistrationTarget::prepare(targetNear(out.T_W_B_prior.translation()), settings.registration);
-      if (!target) return target.error().withContext(where + ": map");
-      Result<RegistrationResult> reg = registerClouds(*target, source_L, T_W_L_prior, settings.registration);
+      Result<RegistrationResult> reg = registerScan(scan, *labels, out.T_W_B_prior, where);
       out.registration_s = secondsSince(t0);
-      if (!reg) return reg.error().withContext(where + ": registration");
+      if (!reg) return reg.error();
       out.registration = *reg;
       if (reg->accepted) {
         const std::optional<Matrix6d> cov = stateCovarianceFromRegistration(*reg, T_B_L);
@@ -272,16 +324,7 @@ struct OnlinePipeline::Impl {
 
     if (out.merged) {
       t0 = Clock::now();
-      map_ground.add(selectLabel(scan_W, *labels, PointLabel::Ground, true));
-      const PointCloud non_ground = selectLabel(scan_W, *labels, PointLabel::NonGround, true);
-      map_non_ground.add(non_ground);
-      if (target_voxels) {
-        PointCloud bare;
-        bare.points = non_ground.points;
-        target_voxels->add(bare);
-      } else {
-        target_raw.points.insert(target_raw.points.end(), non_ground.points.begin(), non_ground.points.end());
-      }
+      addToMap(scan_W, *labels);
       out.map_s = transform_s + secondsSince(t0);
     }
 
@@ -314,8 +357,52 @@ struct OnlinePipeline::Impl {
       ekf->resetTerrainSpacing();
     }
     latest_scan_W = std::move(scan_W);
+    newest = ProcessedScan{std::move(pending.scan), result.scans.size(), out.T_W_B_prior, std::move(labels).value()};
     result.scans.push_back(std::move(out));
     return Status::ok();
+  }
+
+  // OnlinePipeline::mergeLatest(): the state changes only once the registration is accepted.
+  Result<MergeOutcome> mergeNewest() {
+    ProcessedScan& n = *newest;
+    ScanOutcome& out = result.scans[n.outcome];
+    const std::string where = "scan " + std::to_string(out.scan_index);
+    if (out.merged) return Error(where + " is already in the map");
+    if (n.labels.empty()) {
+      Result<std::vector<PointLabel>> labels = classify(n.scan, n.T_W_B_prior);
+      if (!labels) return labels.error().withContext(where + ": ground separation");
+      n.labels = std::move(labels).value();
+    }
+    const auto t0 = Clock::now();
+    Result<RegistrationResult> reg = registerScan(n.scan, n.labels, n.T_W_B_prior, where);
+    if (!reg) return reg.error();
+    MergeOutcome merge{out.scan_index, *reg, secondsSince(t0)};
+    // The pipeline's gate: an accepted registration whose covariance exists.
+    if (merge.registration.accepted && !stateCovarianceFromRegistration(merge.registration, T_B_L)) {
+      merge.registration.accepted = false;
+      merge.registration.rejection_reason = "singular information matrix";
+    }
+    if (!merge.registration.accepted) return merge;
+
+    const Eigen::Isometry3d T_W_B = merge.registration.T_target_source * T_B_L.inverse();
+    PointCloud scan_W = transformed(n.scan.cloud_L, T_W_B * T_B_L);
+    scan_W.label = n.labels;
+    scan_W.line.assign(scan_W.size(), out.scan_index);
+    addToMap(scan_W, n.labels);
+    if (!out.used) {
+      out.num_ground = static_cast<std::size_t>(std::count(n.labels.begin(), n.labels.end(), PointLabel::Ground));
+      out.num_non_ground = n.labels.size() - out.num_ground;
+      if (n.scan.cloud_L.hasLabel()) out.ground_score = scoreGround(n.labels, n.scan.cloud_L.label);
+    }
+    out.merged = true;
+    out.merged_on_request = true;
+    out.registration = merge.registration;
+    out.registration_s = merge.registration_s;
+    out.T_W_B_prior = n.T_W_B_prior;
+    out.T_W_B = T_W_B;
+    latest_scan_W = std::move(scan_W);
+    if (finished) result.map_W = mapCloud();
+    return merge;
   }
 
   void closeInterval(double t_s) {
@@ -332,12 +419,13 @@ struct OnlinePipeline::Impl {
   // scan pose's tilt, and on gentle terrain a 0.1 deg tilt is worth decimetres of position).
   Status processScansUpTo(double t_s) {
     while (!scans_waiting.empty() && scanEnd(scans_waiting.front().record) <= t_s + 1e-9) {
-      const PendingScan pending = std::move(scans_waiting.front());
+      PendingScan pending = std::move(scans_waiting.front());
       scans_waiting.pop_front();
       const bool had_scan = any_scan_used;
-      TILAM_RETURN_IF_ERROR(processScan(pending.record, pending.scan));
+      const double end_s = scanEnd(pending.record);
+      TILAM_RETURN_IF_ERROR(processScan(pending));
       if (result.scans.back().used) {
-        if (had_scan) closeInterval(scanEnd(pending.record));
+        if (had_scan) closeInterval(end_s);
         interval.terrain_scan_index = uses_terrain ? result.scans.back().scan_index : -1;
       }
     }
@@ -480,7 +568,8 @@ Status OnlinePipeline::addScan(const ScanRecord& record, Scan scan) {
       return Error(where + ": its time or sweep duration is not valid");
     if (record.t_s < m.last_scan_t_s) return Error(where + ": it starts before the scan fed before it");
     m.last_scan_t_s = record.t_s;
-    m.scans_waiting.push_back({record, std::move(scan)});
+    m.scans_waiting.push_back({record, std::move(scan), m.scan_requested});
+    m.scan_requested = false;
     // A scan that ends before the newest processed IMU sample waits for the next one, as in a recorded run.
     return Status::ok();
   });
@@ -505,23 +594,23 @@ Status OnlinePipeline::finish() {
   }
   m.scans_waiting.clear();
   if (m.last_imu) m.closeInterval(m.last_imu->t_s);
-  m.result.map_W = map();
+  m.result.map_W = m.mapCloud();
   return Status::ok();
+}
+
+void OnlinePipeline::requestScan() { impl_->scan_requested = true; }
+bool OnlinePipeline::scanRequested() const { return impl_->scan_requested; }
+
+Result<MergeOutcome> OnlinePipeline::mergeLatest() {
+  Impl& m = *impl_;
+  if (m.failed) return Error("merge: the pipeline stopped after an error: " + m.failed->message());
+  if (!m.newest) return Error("merge: no scan has been processed yet");
+  return m.mergeNewest();
 }
 
 const PipelineResult& OnlinePipeline::result() const { return impl_->result; }
 
-PointCloud OnlinePipeline::map() const {
-  PointCloud out = impl_->map_ground.cloud();
-  const PointCloud non_ground = impl_->map_non_ground.cloud();
-  const bool intensity = (out.empty() || out.hasIntensity()) && (non_ground.empty() || non_ground.hasIntensity());
-  out.points.insert(out.points.end(), non_ground.points.begin(), non_ground.points.end());
-  out.intensity.insert(out.intensity.end(), non_ground.intensity.begin(), non_ground.intensity.end());
-  out.line.insert(out.line.end(), non_ground.line.begin(), non_ground.line.end());
-  out.label.insert(out.label.end(), non_ground.label.begin(), non_ground.label.end());
-  if (!intensity) out.intensity.clear();
-  return out;
-}
+PointCloud OnlinePipeline::map() const { return impl_->mapCloud(); }
 
 std::size_t OnlinePipeline::mapSize() const { return impl_->map_ground.size() + impl_->map_non_ground.size(); }
 

@@ -109,6 +109,7 @@ struct ScanOutcome {
   int scan_index = 0;
   double t_s = 0.0;
   bool used = false;                 ///< the method used this scan
+  bool requested = false;            ///< used because OnlinePipeline::requestScan() asked for it
   double odometry_distance_m = 0.0;  ///< encoder distance since the last used scan, when it was considered
   std::size_t num_points = 0;
   std::size_t num_ground = 0;
@@ -118,6 +119,8 @@ struct ScanOutcome {
   /// The ICP run (every used scan but the first, for tilam and icp-slam); accepted or not.
   std::optional<RegistrationResult> registration;
   bool merged = false;  ///< the scan joined the map (first scan, accepted ICP, or any scan for odometry)
+  /// It joined the map by OnlinePipeline::mergeLatest() (registration and T_W_B are then that merge's).
+  bool merged_on_request = false;
   Eigen::Isometry3d T_W_B_prior = Eigen::Isometry3d::Identity();  ///< the EKF pose when the scan was taken
   Eigen::Isometry3d T_W_B = Eigen::Isometry3d::Identity();        ///< after the ICP correction
   double ground_s = 0.0;                                          ///< ground separation (wall clock)
@@ -147,6 +150,13 @@ struct PipelineResult {
   std::vector<IntervalOutcome> intervals;
   std::vector<TerrainSnapshot> terrain_models;
   double total_s = 0.0;  ///< wall clock of the whole run (everything above)
+};
+
+/// What OnlinePipeline::mergeLatest() did.
+struct MergeOutcome {
+  int scan_index = 0;
+  RegistrationResult registration;  ///< accepted: the scan joined the map at registration.T_target_source
+  double registration_s = 0.0;      ///< map preparation and ICP (wall clock)
 };
 
 /// The pipeline fed one measurement at a time, as a robot produces them (tilam-robot); runPipeline feeds a
@@ -183,6 +193,22 @@ class OnlinePipeline {
   std::size_t mapSize() const;  ///< map().size(), without building the map
   /// The newest used scan in W at its corrected pose, label = its ground split, line = its index; empty before.
   const PointCloud& latestScan() const;
+  /// The next scan added (addScan after this call) is used whatever the spacing rule says (ScanOutcome::requested);
+  /// the spacing then counts from it as from any used scan. Several requests before that scan are one.
+  void requestScan();
+  bool scanRequested() const;  ///< a request waits for the next addScan
+
+  /// Registers the newest processed scan against the map now, if it is not in it (skipped by the spacing rule,
+  /// rejected by the ICP gate): from its prior pose (ScanOutcome::T_W_B_prior, the EKF pose when it was taken),
+  /// with the pipeline's registration settings, gate and local target. Accepted: the scan joins the map and
+  /// becomes latestScan(); its outcome gets merged, merged_on_request, registration and T_W_B. Rejected: nothing
+  /// changes. The EKF is not corrected (the
+  /// measurement lies in the past of the filter's state), the terrain model and the spacing rule are unchanged.
+  /// Errors: no scan processed yet, the newest scan already in the map ("scan k is already in the map"), a
+  /// pipeline that failed, the registration's errors; the state is then unchanged. Also after finish()
+  /// (result().map_W follows).
+  Result<MergeOutcome> mergeLatest();
+
   bool started() const;              ///< an IMU sample has been processed (the EKF runs)
   double time_s() const;             ///< time of the newest processed IMU sample (0 before)
   std::size_t pendingScans() const;  ///< scans fed but not processed yet
