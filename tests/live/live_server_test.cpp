@@ -258,6 +258,151 @@ TEST(LiveServer, ServiceCallsReturnTheReplyOrTheFailure) {
   EXPECT_EQ(unknown.message(), "service '/nope': not advertised by the server");
 }
 
+// Responders an asynchronous service handed out, for the test to answer later from its own thread.
+class HeldCalls {
+ public:
+  void hold(std::string_view request, LiveServer::ServiceResponder reply) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    calls_.push_back({std::string(request), std::move(reply)});
+  }
+  std::size_t size() const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return calls_.size();
+  }
+  std::pair<std::string, LiveServer::ServiceResponder> at(std::size_t i) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    return calls_.at(i);
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::vector<std::pair<std::string, LiveServer::ServiceResponder>> calls_;
+};
+
+const ServiceSpec kHeldSpec{
+    "/held", "tilam.Held", {"json", "Req", "jsonschema", "{}"}, {"json", "Res", "jsonschema", "{}"}};
+
+// A call's result, filled on the client thread.
+struct Outcome {
+  std::mutex mutex;
+  std::vector<Result<std::string>> results;
+  void add(Result<std::string> r) {
+    std::lock_guard<std::mutex> lock(mutex);
+    results.push_back(std::move(r));
+  }
+  std::size_t size() {
+    std::lock_guard<std::mutex> lock(mutex);
+    return results.size();
+  }
+};
+
+// Waits until `client` is connected and `name` advertised to it: the service answers "probe" at once.
+void waitForService(LiveClient& client, const std::string& name) {
+  ASSERT_TRUE(waitUntil([&] { return callAndWait(client, name, "probe").isOk(); }));
+}
+
+TEST(LiveServer, AsyncServiceRepliesFromAnotherThreadWithTwoCallsInFlight) {
+  auto server = startServer();
+  ASSERT_TRUE(server);
+  HeldCalls held;
+  server->addAsyncService(kHeldSpec, [&](std::string_view request, LiveServer::ServiceResponder reply) {
+    if (request == "probe") return reply(ServiceReply::success("ready"));
+    held.hold(request, std::move(reply));
+  });
+  RecordingClient client(server->port());
+  waitForService(client.client(), "/held");
+  Outcome a, b;
+  client.client().callService("/held", "a", [&](Result<std::string> r) { a.add(std::move(r)); });
+  client.client().callService("/held", "b", [&](Result<std::string> r) { b.add(std::move(r)); });
+  ASSERT_TRUE(waitUntil([&] { return held.size() == 2; }));
+  EXPECT_EQ(a.size() + b.size(), 0u);  // both in flight
+  // The second call answered first, each from another thread; a second reply to a call is ignored.
+  std::thread replier([&] {
+    for (std::size_t i : {1, 0}) {
+      const auto [request, reply] = held.at(i);
+      if (request == "a")
+        reply(ServiceReply::failure("a refused"));
+      else
+        reply(ServiceReply::success("reply to " + request));
+      reply(ServiceReply::success("twice"));
+    }
+  });
+  replier.join();
+  ASSERT_TRUE(waitUntil([&] { return a.size() == 1 && b.size() == 1; }));
+  ASSERT_FALSE(a.results[0]);
+  EXPECT_EQ(a.results[0].message(), "a refused");
+  ASSERT_TRUE(b.results[0]) << b.results[0].message();
+  EXPECT_EQ(*b.results[0], "reply to b");
+  // The connection goes on: a further call, answered at once.
+  const Result<std::string> after = callAndWait(client.client(), "/held", "probe");
+  ASSERT_TRUE(after) << after.message();
+  EXPECT_EQ(*after, "ready");
+  EXPECT_EQ(a.size() + b.size(), 2u);
+  EXPECT_EQ(server->stats().protocol_errors, 0u);
+}
+
+TEST(LiveServer, AsyncReplyAfterTheClientLeftOrTheServerStoppedIsDropped) {
+  auto server = startServer();
+  ASSERT_TRUE(server);
+  HeldCalls held;
+  server->addAsyncService(kHeldSpec, [&](std::string_view request, LiveServer::ServiceResponder reply) {
+    if (request == "probe") return reply(ServiceReply::success("ready"));
+    held.hold(request, std::move(reply));
+  });
+  {
+    RecordingClient gone(server->port());
+    waitForService(gone.client(), "/held");
+    Outcome lost;
+    gone.client().callService("/held", "x", [&](Result<std::string> r) { lost.add(std::move(r)); });
+    ASSERT_TRUE(waitUntil([&] { return held.size() == 1; }));
+    gone.client().stop();
+    ASSERT_EQ(lost.size(), 1u);  // the client fails its own pending call when it leaves
+    EXPECT_FALSE(lost.results[0]);
+  }
+  ASSERT_TRUE(waitUntil([&] { return server->stats().clients.empty(); }));
+  std::thread([&] { held.at(0).second(ServiceReply::success("too late")); }).join();
+  // The server serves the next client as before.
+  RecordingClient next(server->port());
+  waitForService(next.client(), "/held");
+  Outcome pending;
+  next.client().callService("/held", "y", [&](Result<std::string> r) { pending.add(std::move(r)); });
+  ASSERT_TRUE(waitUntil([&] { return held.size() == 2; }));
+  EXPECT_EQ(server->stats().protocol_errors, 0u);
+  // A reply after stop() goes nowhere, and the client learns that the link is gone.
+  server->stop();
+  held.at(1).second(ServiceReply::success("after stop"));
+  ASSERT_TRUE(waitUntil([&] { return pending.size() == 1; }));
+  EXPECT_FALSE(pending.results[0]);
+}
+
+TEST(LiveClient, ServiceCallWithoutAReplyTimesOutAndTheLateReplyIsIgnored) {
+  auto server = startServer();
+  ASSERT_TRUE(server);
+  HeldCalls held;
+  server->addAsyncService(kHeldSpec, [&](std::string_view request, LiveServer::ServiceResponder reply) {
+    if (request == "probe") return reply(ServiceReply::success("ready"));
+    held.hold(request, std::move(reply));
+  });
+  LiveClientSettings settings;
+  settings.port = server->port();
+  settings.service_timeout_s = 0.25;
+  auto client = LiveClient::start(settings, {});
+  ASSERT_TRUE(client) << client.message();
+  waitForService(**client, "/held");
+  Outcome never;
+  (*client)->callService("/held", "never", [&](Result<std::string> r) { never.add(std::move(r)); });
+  ASSERT_TRUE(waitUntil([&] { return never.size() == 1; }));
+  ASSERT_FALSE(never.results[0]);
+  EXPECT_EQ(never.results[0].message(), "service /held: no reply within 0.25 s");
+  ASSERT_EQ(held.size(), 1u);
+  held.at(0).second(ServiceReply::success("late"));
+  // Replies arrive in order: once the next call's reply is in, the late one has been seen and ignored.
+  const Result<std::string> next = callAndWait(**client, "/held", "probe");
+  ASSERT_TRUE(next) << next.message();
+  EXPECT_EQ(never.size(), 1u);
+  (*client)->stop();
+}
+
 TEST(LiveServer, ServiceCallForAnUnknownIdFailsWithoutClosing) {
   auto server = startServer();
   ASSERT_TRUE(server);
@@ -538,6 +683,9 @@ TEST(LiveClientSettings, ValidateNamesTheBadField) {
   LiveClientSettings settings;
   settings.reconnect_max_s = 0.1;
   EXPECT_EQ(settings.validate().message(), "reconnect_max_s: must be >= reconnect_initial_s");
+  settings = {};
+  settings.service_timeout_s = 0.0;
+  EXPECT_EQ(settings.validate().message(), "service_timeout_s: must be in (0, 86400]");
   settings = {};
   settings.port = 0;
   EXPECT_EQ(LiveClient::start(settings, {}).message(), "port: 0 is not a port to connect to");

@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <deque>
 #include <mutex>
 #include <thread>
@@ -27,6 +29,13 @@ struct TopicCounters {
   std::deque<SteadyClock::time_point> recent;  // receive times within the rate window
 };
 
+// "10", "0.25": the shortest text that gives the value back to 6 digits.
+std::string formatSeconds(double s) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", s);
+  return text;
+}
+
 }  // namespace
 
 struct LiveClient::Impl {
@@ -48,7 +57,11 @@ struct LiveClient::Impl {
   std::map<std::uint32_t, ChannelId> subscriptions;  // subscription id -> channel
   std::uint32_t next_subscription = 0;
   std::map<std::string, Service> services;  // by name
-  std::map<std::uint32_t, ServiceCallback> pending_calls;
+  struct PendingCall {
+    ServiceCallback done;
+    WsClient::timer_ptr timeout;
+  };
+  std::map<std::uint32_t, PendingCall> pending_calls;
   std::uint32_t next_call = 1;
 
   mutable std::mutex stats_mutex;  // the counters below, read by stats()
@@ -137,7 +150,10 @@ struct LiveClient::Impl {
     services.clear();
     auto calls = std::move(pending_calls);
     pending_calls.clear();
-    for (auto& [id, done] : calls) done(Error("service call " + std::to_string(id) + ": " + message));
+    for (auto& [id, call] : calls) {
+      if (call.timeout) call.timeout->cancel();
+      call.done(Error("service call " + std::to_string(id) + ": " + message));
+    }
     setState(LinkState::Disconnected, message);
     if (stopping) {
       if (stop_timer) stop_timer->cancel();
@@ -190,19 +206,20 @@ struct LiveClient::Impl {
   void handle(const AdvertiseServices& advertise) {
     for (const Service& s : advertise.services) services[s.spec.name] = s;
   }
-  void handle(const ServiceCallFailure& failure) {
-    const auto it = pending_calls.find(failure.call_id);
-    if (it == pending_calls.end()) return;
-    ServiceCallback done = std::move(it->second);
+  // The pending call's callback, taken out of the list (empty when the call is not pending: a late reply).
+  ServiceCallback takeCall(std::uint32_t call_id) {
+    const auto it = pending_calls.find(call_id);
+    if (it == pending_calls.end()) return {};
+    PendingCall call = std::move(it->second);
     pending_calls.erase(it);
-    done(Error(failure.message));
+    if (call.timeout) call.timeout->cancel();
+    return std::move(call.done);
+  }
+  void handle(const ServiceCallFailure& failure) {
+    if (ServiceCallback done = takeCall(failure.call_id)) done(Error(failure.message));
   }
   void handle(const ServiceCallResponse& response) {
-    const auto it = pending_calls.find(response.call_id);
-    if (it == pending_calls.end()) return;
-    ServiceCallback done = std::move(it->second);
-    pending_calls.erase(it);
-    done(response.payload);
+    if (ServiceCallback done = takeCall(response.call_id)) done(response.payload);
   }
   void handle(const MessageData& data) {
     const auto sub = subscriptions.find(data.subscription_id);
@@ -240,7 +257,15 @@ struct LiveClient::Impl {
       return;
     }
     const std::uint32_t call_id = next_call++;
-    pending_calls[call_id] = std::move(done);
+    PendingCall& pending = pending_calls[call_id];
+    pending.done = std::move(done);
+    pending.timeout = client.set_timer(
+        static_cast<long>(std::ceil(settings.service_timeout_s * 1000.0)),
+        [this, call_id, name](const websocketpp::lib::error_code& ec) {
+          if (ec) return;  // cancelled: replied or the link was lost
+          if (ServiceCallback late = takeCall(call_id))
+            late(Error("service " + name + ": no reply within " + formatSeconds(settings.service_timeout_s) + " s"));
+        });
     const Service& service = it->second;
     static_cast<void>(
         connection->send(encodeCallService({service.id, call_id, service.spec.request.encoding, std::move(payload)}),
@@ -270,6 +295,8 @@ Status LiveClientSettings::validate() const {
   if (!(reconnect_max_s >= reconnect_initial_s)) return Error("reconnect_max_s: must be >= reconnect_initial_s");
   if (!(rate_window_s > 0.0)) return Error("rate_window_s: must be positive");
   if (max_message_bytes == 0) return Error("max_message_bytes: must be positive");
+  if (!(service_timeout_s > 0.0) || !(service_timeout_s <= 86400.0))
+    return Error("service_timeout_s: must be in (0, 86400]");
   return Status::ok();
 }
 

@@ -111,7 +111,14 @@ struct ChannelState {
 
 struct ServiceState {
   Service service;
-  LiveServer::ServiceHandler handler;
+  LiveServer::AsyncServiceHandler handler;
+};
+
+// What a late reply needs to reach the server thread: the io service while the server runs, null after stop().
+struct ReplyGate {
+  std::mutex mutex;
+  asio::io_service* io = nullptr;
+  std::function<void(Hdl, std::string text, bool binary)> send;  // runs on the server thread
 };
 
 struct Published {
@@ -144,6 +151,8 @@ struct LiveServer::Impl {
   std::uint64_t protocol_errors = 0;
   std::uint64_t published = 0;
   std::uint64_t sequence = 0;
+
+  std::shared_ptr<ReplyGate> reply_gate = std::make_shared<ReplyGate>();
 
   std::mutex inbox_mutex;  // publish()'s hand-over, held for a push or a swap only
   std::deque<Published> inbox;
@@ -397,24 +406,46 @@ struct LiveServer::Impl {
                                                      request.encoding + "', the call has '" + call.encoding + "'"}));
       return;
     }
-    ServiceReply reply;
-    try {
-      reply = it->second.handler(call.payload);
-    } catch (const std::exception& e) {
-      reply = ServiceReply::failure(std::string("service handler failed: ") + e.what());
-    }
-    if (reply.ok) {
+    // The responder encodes the reply on the caller's thread and hands it to the server thread through the
+    // gate; the first reply wins.
+    auto replied = std::make_shared<std::atomic<bool>>(false);
+    LiveServer::ServiceResponder respond = [gate = reply_gate, hdl = Hdl(client.connection), replied,
+                                            service_id = call.service_id, call_id = call.call_id,
+                                            encoding = call.encoding](ServiceReply reply) {
+      if (replied->exchange(true)) return;
       // spec, Service Call Response: "encoding, same encoding that was used for the request".
-      static_cast<void>(client.connection->send(
-          encodeServiceCallResponse(call.service_id, call.call_id, call.encoding, reply.payload),
-          websocketpp::frame::opcode::binary));
-    } else {
-      sendText(client, encodeServiceCallFailure({call.service_id, call.call_id, reply.payload}));
+      std::string text = reply.ok ? encodeServiceCallResponse(service_id, call_id, encoding, reply.payload)
+                                  : encodeServiceCallFailure({service_id, call_id, reply.payload});
+      std::lock_guard<std::mutex> lock(gate->mutex);
+      if (!gate->io) return;
+      asio::post(*gate->io, [gate, hdl, text = std::move(text), binary = reply.ok]() mutable {
+        gate->send(hdl, std::move(text), binary);
+      });
+    };
+    try {
+      it->second.handler(call.payload, respond);
+    } catch (const std::exception& e) {
+      respond(ServiceReply::failure(std::string("service handler failed: ") + e.what()));
     }
+  }
+
+  // A service reply, on the server thread: dropped when its client has gone or is closing.
+  void sendReply(Hdl hdl, const std::string& text, bool binary) {
+    std::lock_guard<std::recursive_mutex> lock(mutex);
+    const auto it = clients.find(hdl);
+    if (it == clients.end() || it->second.closing) return;
+    static_cast<void>(it->second.connection->send(
+        text, binary ? websocketpp::frame::opcode::binary : websocketpp::frame::opcode::text));
+  }
+
+  void closeReplyGate() {
+    std::lock_guard<std::mutex> lock(reply_gate->mutex);
+    reply_gate->io = nullptr;
   }
 
   void beginStop() {
     stopping = true;
+    closeReplyGate();
     pump_timer->cancel();
     websocketpp::lib::error_code ec;
     server.stop_listening(ec);
@@ -503,6 +534,8 @@ Result<std::unique_ptr<LiveServer>> LiveServer::start(const LiveServerSettings& 
   if (endpoint_ec) return Error(address + ": cannot read the bound port: " + endpoint_ec.message());
   impl->pump_timer = std::make_unique<asio::steady_timer>(server.get_io_service());
   impl->armPumpTimer();
+  impl->reply_gate->io = &server.get_io_service();
+  impl->reply_gate->send = [self](Hdl hdl, std::string text, bool binary) { self->sendReply(hdl, text, binary); };
   impl->thread = std::thread([self] { self->run(); });
   return std::unique_ptr<LiveServer>(new LiveServer(std::move(impl)));
 }
@@ -534,6 +567,13 @@ void LiveServer::publish(ChannelId channel, std::uint64_t log_time_ns, std::stri
 }
 
 ServiceId LiveServer::addService(ServiceSpec spec, ServiceHandler handler) {
+  return addAsyncService(std::move(spec),
+                         [handler = std::move(handler)](std::string_view request, const ServiceResponder& reply) {
+                           reply(handler(request));
+                         });
+}
+
+ServiceId LiveServer::addAsyncService(ServiceSpec spec, AsyncServiceHandler handler) {
   std::lock_guard<std::recursive_mutex> lock(impl_->mutex);
   const ServiceId id = impl_->next_service++;
   impl_->services[id] = ServiceState{Service{id, std::move(spec)}, std::move(handler)};
@@ -566,6 +606,7 @@ LiveServerStats LiveServer::stats() const {
 
 void LiveServer::stop() {
   if (impl_->stopped.exchange(true)) return;
+  impl_->closeReplyGate();
   asio::post(impl_->server.get_io_service(), [impl = impl_.get()] { impl->beginStop(); });
   if (impl_->thread.joinable()) impl_->thread.join();
 }

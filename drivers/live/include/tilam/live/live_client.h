@@ -31,6 +31,7 @@ struct LiveClientSettings {
   double reconnect_max_s = 5.0;                       ///< the delay doubles up to this
   double rate_window_s = 2.0;                         ///< receive rates are averaged over this window
   std::size_t max_message_bytes = 256 * 1024 * 1024;  ///< larger server messages close the connection
+  double service_timeout_s = 10.0;                    ///< a service call without a reply by then fails
 
   /// Refuses a bad field.
   Status validate() const;
@@ -77,7 +78,8 @@ class LiveClient {
   LiveClient& operator=(const LiveClient&) = delete;
 
   /// Calls the advertised service `name` with `payload` (in its request encoding); `done` gets the response
-  /// payload or an error (unknown service, serviceCallFailure's message, or the link lost before the reply),
+  /// payload or an error (unknown service, serviceCallFailure's message, the link lost before the reply, or
+  /// "service NAME: no reply within N s" after settings.service_timeout_s; a reply after that is ignored), once,
   /// on the client thread.
   void callService(const std::string& name, std::string payload, ServiceCallback done);
 

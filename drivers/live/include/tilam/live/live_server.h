@@ -4,7 +4,8 @@
 //
 // Threading: the server runs its own thread (websocketpp on asio). Every public member function is
 // thread-safe. publish() only hands the message over (a short lock, no I/O) and never waits for a client.
-// Service handlers and the event callback run on the server thread and must return quickly.
+// Service handlers and the event callback run on the server thread and must return quickly; a service whose work
+// takes longer is added with addAsyncService and replies later, from any thread.
 //
 // Queue policy: per client and subscription a queue of at most the channel's queue_depth messages; when it is
 // full the oldest is dropped (a slow client loses stale frames, counted in its stats). The server thread sends
@@ -91,6 +92,13 @@ class LiveServer {
  public:
   using EventCallback = std::function<void(const LiveServerEvent&)>;
   using ServiceHandler = std::function<ServiceReply(std::string_view request)>;
+  /// Sends the reply of one call, from any thread, at any time: the first call sends it, later ones are ignored.
+  /// A reply for a client that has gone, or after stop(), is dropped. Never blocks (the send is handed to the
+  /// server thread).
+  using ServiceResponder = std::function<void(ServiceReply reply)>;
+  /// A service whose reply may come later: it gets the request and the responder for this call. A handler that
+  /// throws before replying replies with a failure naming the exception.
+  using AsyncServiceHandler = std::function<void(std::string_view request, ServiceResponder reply)>;
 
   /// Validates the settings, binds and starts the server thread. Errors name the address ("127.0.0.1:8765:
   /// address in use"). `on_event` (optional) is called on the server thread.
@@ -113,6 +121,8 @@ class LiveServer {
 
   /// Adds a service and advertises it; `handler` runs on the server thread. Thread-safe.
   ServiceId addService(ServiceSpec spec, ServiceHandler handler);
+  /// The same for a service that replies through its responder, now or later (several calls may be in flight).
+  ServiceId addAsyncService(ServiceSpec spec, AsyncServiceHandler handler);
 
   /// Sends a status message to every connected client; thread-safe.
   void broadcastStatus(StatusLevel level, std::string message);
