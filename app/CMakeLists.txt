@@ -57,7 +57,7 @@ install(PROGRAMS bench_peers/open3d_registration.py DESTINATION ${CMAKE_INSTALL_
 
 
 # tilam-robot: the robot-side daemon (simulator or drivers -> pipeline -> recording + live server). No Qt, no VTK.
-add_executable(tilam-robot robot/main.cpp robot/live_publisher.cpp)
+add_executable(tilam-robot robot/main.cpp robot/live_publisher.cpp robot/robot_services.cpp)
 tilam_target_defaults(tilam-robot)
 target_link_libraries(tilam-robot PRIVATE tilam::core tilam::io tilam::drivers tilam::live tilam::foxglove
                                           tilam::inspector

@@ -47,8 +47,8 @@ std::uint64_t wallTimeNs() {
           .count());
 }
 
-LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& manifest)
-    : server_(server), T_B_L_(manifest.robot.T_B_L) {
+LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& manifest, std::string record_dir)
+    : server_(server), T_B_L_(manifest.robot.T_B_L), record_dir_(std::move(record_dir)) {
   const live::ChannelOptions latched{true, 1};
   pose_ = server_.addChannel(protobufChannel("/tilam/pose", "foxglove.PoseInFrame"), latched);
   trajectory_ = server_.addChannel(protobufChannel("/tilam/trajectory", "foxglove.PosesInFrame"), latched);
@@ -74,7 +74,14 @@ LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& ma
                                               {"last_registration", {{"type", "object"}}},
                                               {"clients", {{"type", "array"}}},
                                               {"refused_connections", {{"type", "integer"}}},
-                                              {"protocol_errors", {{"type", "integer"}}}}}}),
+                                              {"protocol_errors", {{"type", "integer"}}},
+                                              {"record_dir", {{"type", {"string", "null"}}}},
+                                              {"scan_requests", {{"type", "integer"}}},
+                                              {"merge_requests", {{"type", "integer"}}},
+                                              {"scan_requested", {{"type", "boolean"}}},
+                                              {"scans_requested", {{"type", "array"}}},
+                                              {"scans_merged_on_request", {{"type", "array"}}},
+                                              {"newest_scan", {{"type", {"object", "null"}}}}}}}),
                                latched);
 }
 
@@ -166,7 +173,33 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
                               {"inlier_ratio", reg.inlier_ratio}, {"seconds", it->registration_s}};
     break;
   }
+  j["record_dir"] = record_dir_.empty() ? nlohmann::json(nullptr) : nlohmann::json(record_dir_);
+  j["scan_requests"] = scan_requests_;
+  j["merge_requests"] = merge_requests_;
+  j["scan_requested"] = pipeline.scanRequested();
+  j["scans_requested"] = nlohmann::json::array();
+  j["scans_merged_on_request"] = nlohmann::json::array();
+  for (const ScanOutcome& s : r.scans) {
+    if (s.requested) j["scans_requested"].push_back(s.scan_index);
+    if (s.merged_on_request) j["scans_merged_on_request"].push_back(s.scan_index);
+  }
+  j["newest_scan"] = nullptr;
+  if (!r.scans.empty()) {
+    const ScanOutcome& s = r.scans.back();
+    j["newest_scan"] = {{"scan", s.scan_index}, {"used", s.used}, {"merged", s.merged}};
+  }
   server_.publish(status_, wallTimeNs(), j.dump());
+}
+
+void LivePublisher::publishMerge(const OnlinePipeline& pipeline) {
+  const std::uint64_t now = wallTimeNs();
+  server_.publish(scan_, now, foxglove::encodePointCloud(now, kWorldFrame, pipeline.latestScan()));
+  server_.publish(map_, now, foxglove::encodePointCloud(now, kWorldFrame, pipeline.map()));
+}
+
+void LivePublisher::setRequestCounts(std::size_t scan_requests, std::size_t merge_requests) {
+  scan_requests_ = scan_requests;
+  merge_requests_ = merge_requests;
 }
 
 }  // namespace tilam::robot

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -15,6 +16,7 @@
 
 #include "cli/console.h"
 #include "robot/live_publisher.h"
+#include "robot/robot_services.h"
 #include "tilam/app/version.h"
 #include "tilam/core/pipeline/pipeline.h"
 #include "tilam/drivers/sim/replay.h"
@@ -131,7 +133,14 @@ int run(const Options& o) {
                      e.message.c_str());
       });
   if (!server) return failure("--listen: " + server.message());
-  robot::LivePublisher publisher(**server, manifest);
+  std::string record_dir;
+  if (!o.record.empty()) {
+    std::error_code ec;
+    const std::filesystem::path absolute = std::filesystem::absolute(o.record, ec);
+    record_dir = (ec ? std::filesystem::path(o.record) : absolute).lexically_normal().string();
+  }
+  robot::LivePublisher publisher(**server, manifest, record_dir);
+  robot::RobotServices services(**server);
   std::fprintf(stderr, "tilam-robot: serving ws://%s:%u (foxglove.websocket.v1)%s\n", server_settings.host.c_str(),
                (*server)->port(), o.record.empty() ? "" : (", recording to " + o.record).c_str());
   std::fflush(stderr);
@@ -143,12 +152,30 @@ int run(const Options& o) {
   double next_status_s = t0;
   std::string state = "running";
   std::string message;
-  for (const sim::SensorEvent& e : events) {
+  // Service calls, answered on this thread between two measurements; `next` is the next event to feed.
+  std::size_t next = 0;
+  const auto next_scan = [&]() -> std::optional<robot::NextScan> {
+    for (std::size_t j = next; j < events.size(); ++j) {
+      if (events[j].kind != sim::SensorEvent::Kind::Scan) continue;
+      const double session_now = t0 + std::chrono::duration<double>(Clock::now() - start).count() * o.speed;
+      return robot::NextScan{static_cast<int>(events[j].index), std::max(0.0, (events[j].t_s - session_now) / o.speed)};
+    }
+    return std::nullopt;
+  };
+  const auto answer_calls = [&] {
+    if (services.poll({*pipeline, state, next_scan})) publisher.publishMerge(*pipeline);
+    publisher.setRequestCounts(services.scanRequests(), services.mergeRequests());
+  };
+  for (; next < events.size(); ++next) {
+    const sim::SensorEvent& e = events[next];
     if (g_stop) break;
     const auto due =
         start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>((e.t_s - t0) / o.speed));
-    while (!g_stop && Clock::now() < due)
-      std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(100)));
+    answer_calls();
+    while (!g_stop && Clock::now() < due) {
+      std::this_thread::sleep_until(std::min(due, Clock::now() + std::chrono::milliseconds(20)));
+      answer_calls();
+    }
     if (g_stop) break;
     Status fed = Status::ok();
     using Kind = sim::SensorEvent::Kind;
@@ -199,6 +226,7 @@ int run(const Options& o) {
   if (recorder) {
     if (Status s = recorder->flush(true); !s) std::cerr << "tilam-robot: " << s.message() << "\n";
   }
+  answer_calls();
   publisher.publishPipeline(*pipeline, true);
   publisher.publishStatus(*pipeline, state, message);
   std::fprintf(stderr, "tilam-robot: run %s after %zu scans (%zu merged)%s\n", state.c_str(),
@@ -207,8 +235,14 @@ int run(const Options& o) {
                                                       [](const ScanOutcome& s) { return s.merged; })),
                g_stop || o.exit_when_done ? "" : "; serving the final state until stopped (Ctrl+C)");
   std::fflush(stderr);
-  // The final state stays served until SIGINT/SIGTERM.
-  while (!g_stop && !o.exit_when_done) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The final state stays served until SIGINT/SIGTERM (merge_now still works on it).
+  while (!g_stop && !o.exit_when_done) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const std::size_t merges = services.mergeRequests();
+    answer_calls();
+    if (services.mergeRequests() != merges) publisher.publishStatus(*pipeline, state, message);
+  }
+  services.close("tilam-robot is shutting down");
   (*server)->stop();
   return state == "failed" ? cli::kExitFailure : cli::kExitOk;
 }

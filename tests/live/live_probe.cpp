@@ -4,14 +4,20 @@
 //
 //   live_probe --url ws://127.0.0.1:PORT [--token T] --until-state finished --timeout-s S --out summary.json
 //              [--status-out status.json]   (the last /tilam/status message as it came)
+//   live_probe --url ws://127.0.0.1:PORT [--token T] --call SERVICE [--payload JSON] [--until-state S] --timeout-s S
+//              calls SERVICE (once it is advertised, after the state when --until-state is given) and prints
+//              {"service": NAME, "ok": bool, "reply": <the response JSON> | "<the failure message>"} on stdout.
 //
-// Exit 0 when the state was reached and every message decoded; 1 on a decoding error; 2 on timeout.
+// Exit 0 when the state was reached (the call answered with a response) and every message decoded; 1 on a
+// decoding error; 2 on timeout; 3 when the service answered with a failure.
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <fstream>
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 
@@ -64,7 +70,8 @@ std::string decodeProblem(const live::Channel& channel, std::string_view payload
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url, token, until_state = "finished", out, status_out;
+  std::string url, token, until_state = "finished", out, status_out, call, payload = "{}";
+  bool until_given = false;
   double timeout_s = 60.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i], value = argv[i + 1];
@@ -72,8 +79,13 @@ int main(int argc, char** argv) {
       url = value;
     else if (key == "--token")
       token = value;
-    else if (key == "--until-state")
+    else if (key == "--until-state") {
       until_state = value;
+      until_given = true;
+    } else if (key == "--call")
+      call = value;
+    else if (key == "--payload")
+      payload = value;
     else if (key == "--timeout-s")
       timeout_s = std::stod(value);
     else if (key == "--out")
@@ -119,8 +131,31 @@ int main(int argc, char** argv) {
     return 1;
   }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+  if (!call.empty() && !until_given) reached = true;
   while (!reached && std::chrono::steady_clock::now() < deadline)
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  // The call, retried while the client is not connected or the service not yet advertised.
+  std::optional<Result<std::string>> reply;
+  while (!call.empty() && reached && std::chrono::steady_clock::now() < deadline) {
+    std::mutex call_mutex;
+    std::condition_variable answered;
+    std::optional<Result<std::string>> r;
+    (*client)->callService(call, payload, [&](Result<std::string> result) {
+      std::lock_guard<std::mutex> lock(call_mutex);
+      r = std::move(result);
+      answered.notify_all();
+    });
+    std::unique_lock<std::mutex> lock(call_mutex);
+    answered.wait(lock, [&] { return r.has_value(); });  // the client's service timeout bounds this
+    const bool not_yet = !*r && (r->message().find("not connected") != std::string::npos ||
+                                 r->message().find("not advertised") != std::string::npos);
+    if (!not_yet) {
+      reply = std::move(r);
+      break;
+    }
+    lock.unlock();
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
   const live::LiveClientStats stats = (*client)->stats();
   (*client)->stop();
 
@@ -145,6 +180,21 @@ int main(int argc, char** argv) {
   if (!reached) {
     std::cerr << "live_probe: /tilam/status never reached '" << until_state << "' within " << timeout_s << " s\n";
     return 2;
+  }
+  if (!call.empty()) {
+    if (!reply) {
+      std::cerr << "live_probe: " << call << " not answered within " << timeout_s << " s\n";
+      return 2;
+    }
+    nlohmann::json printed = {{"service", call}, {"ok", reply->isOk()}};
+    if (*reply) {
+      const nlohmann::json response = nlohmann::json::parse(reply->value(), nullptr, false);
+      printed["reply"] = response.is_discarded() ? nlohmann::json(reply->value()) : response;
+    } else {
+      printed["reply"] = reply->message();
+    }
+    std::cout << printed.dump() << "\n";
+    return *reply ? 0 : 3;
   }
   std::cout << "live_probe: " << topics.size() << " topics decoded, state " << last_state << "\n";
   return 0;

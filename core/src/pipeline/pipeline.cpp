@@ -603,8 +603,8 @@ bool OnlinePipeline::scanRequested() const { return impl_->scan_requested; }
 
 Result<MergeOutcome> OnlinePipeline::mergeLatest() {
   Impl& m = *impl_;
-  if (m.failed) return Error("merge: the pipeline stopped after an error: " + m.failed->message());
-  if (!m.newest) return Error("merge: no scan has been processed yet");
+  if (m.failed) return Error("the pipeline stopped after an error: " + m.failed->message());
+  if (!m.newest) return Error("no scan has been processed yet");
   return m.mergeNewest();
 }
 
