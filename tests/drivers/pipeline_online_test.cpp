@@ -284,7 +284,7 @@ TEST(OnlinePipeline, MergeLatestRegistersASkippedScanNearTheTruth) {
   const double prior_error = (after.T_W_B_prior.translation() - truth->translation()).norm();
   const double merged_error = (after.T_W_B.translation() - truth->translation()).norm();
   EXPECT_GT(prior_error, 0.25);
-  EXPECT_LT(merged_error, 0.1);
+  EXPECT_LT(merged_error, 0.02);
   EXPECT_LT(merged_error, prior_error / 3.0);
 
   // The map grew by the voxels this scan opened (a voxel keeps the line of the scan that opened it), and the
