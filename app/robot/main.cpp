@@ -261,7 +261,8 @@ int main(int argc, char** argv) {
       "tilam-robot: the robot-side daemon of TILAM. Runs the robot's measurements through the TILAM pipeline,\n"
       "records the session as it goes and streams pose, trajectory, scans, map and terrain model live over\n"
       "the Foxglove WebSocket protocol (foxglove.websocket.v1): watch it with tilam-inspector or any\n"
-      "Foxglove-compatible viewer.",
+      "Foxglove-compatible viewer. Services: /tilam/scan_now (use the next scan whatever the spacing) and\n"
+      "/tilam/merge_now (register the newest scan not in the map and add it).",
       "tilam-robot"};
   app.set_version_flag("--version", std::string("tilam-robot ") + TILAM_VERSION);
   Options o;

@@ -4,7 +4,8 @@
 # show the effect. Two runs of the paper scenario (seed 3, TILAM: scans 0, 2, 4 used, 1, 3, 5 skipped):
 #   1. scan_now once scan 0 is in: the next scan k is used (status scans_requested == [k]); after the run
 #      scan_now fails ("the run is over"); record_dir is the recording's absolute path.
-#   2. merge_now after the run: the last scan (5, skipped) joins the map; a second call fails naming it.
+#   2. merge_now after the run: the last scan (5, skipped) joins the map; a second call fails naming it, and a
+#      request with fields is refused.
 # Every wait is bounded; the robot is killed on any exit.
 #
 # Usage: robot_services_test.sh TILAM_ROBOT NODE_DIR OUT_DIR PROBE
@@ -21,7 +22,7 @@ check() {
 }
 status_now() { # $1: output file; the latched status once the state is $2
   "$probe" --url "$url" --until-state "$2" --timeout-s 120 --status-out "$1" >/dev/null ||
-    fail "no /tilam/status in state $2"
+    fail "no /tilam/status in state $2 within 120 s; the last one: $(cat "$1" 2>/dev/null)"
 }
 stop_robot() {
   kill -TERM "${pids[0]}"
@@ -95,5 +96,11 @@ rc=$?
 set -e
 [ $rc -eq 3 ] || fail "a second merge_now ended with $rc, expected a failure reply (3)"
 check "$out/merge_again.json" "the second merge_now" "s.ok === false && s.reply.includes('scan $last is already in the map')"
+set +e
+"$probe" --url "$url" --call /tilam/merge_now --payload '{"scan": 2}' --timeout-s 30 >"$out/merge_bad.json" 2>&1
+rc=$?
+set -e
+[ $rc -eq 3 ] || fail "merge_now with a field ended with $rc, expected a failure reply (3)"
+check "$out/merge_bad.json" "merge_now with a field" "s.ok === false && s.reply.includes('the request must be {} (or empty)')"
 stop_robot
 echo "robot_services_test: passed (scan_now used scan $k; merge_now merged scan $last)"
