@@ -109,7 +109,7 @@ struct ScanOutcome {
   int scan_index = 0;
   double t_s = 0.0;
   bool used = false;                 ///< the method used this scan
-  bool requested = false;            ///< used because OnlinePipeline::requestScan() asked for it
+  bool requested = false;            ///< OnlinePipeline::requestScan() asked for it: used whatever the spacing
   double odometry_distance_m = 0.0;  ///< encoder distance since the last used scan, when it was considered
   std::size_t num_points = 0;
   std::size_t num_ground = 0;
