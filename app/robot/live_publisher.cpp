@@ -7,15 +7,17 @@
 #include "tilam/core/terrain/terrain_mesh.h"
 #include "tilam/foxglove/messages.h"
 #include "tilam/foxglove/schemas.h"
+#include "tilam/foxglove/topics.h"
 #include "tilam/inspector/scene.h"
 #include "tilam/io/terrain_store.h"
 
 namespace tilam::robot {
 namespace {
 
-constexpr const char* kWorldFrame = "world";
-constexpr const char* kBaseFrame = "base_link";
-constexpr const char* kLaserFrame = "laser";
+using foxglove::topics::kBaseFrame;
+using foxglove::topics::kLaserFrame;
+using foxglove::topics::kWorldFrame;
+namespace topics = foxglove::topics;
 
 live::ChannelSpec protobufChannel(const std::string& topic, const std::string& schema_name) {
   Result<std::string> schema = foxglove::fileDescriptorSet(schema_name);
@@ -50,18 +52,18 @@ std::uint64_t wallTimeNs() {
 LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& manifest, std::string record_dir)
     : server_(server), T_B_L_(manifest.robot.T_B_L), record_dir_(std::move(record_dir)) {
   const live::ChannelOptions latched{true, 1};
-  pose_ = server_.addChannel(protobufChannel("/tilam/pose", "foxglove.PoseInFrame"), latched);
-  trajectory_ = server_.addChannel(protobufChannel("/tilam/trajectory", "foxglove.PosesInFrame"), latched);
-  tf_ = server_.addChannel(protobufChannel("/tf", "foxglove.FrameTransform"), live::ChannelOptions{false, 4});
-  scan_ = server_.addChannel(protobufChannel("/tilam/scan", "foxglove.PointCloud"), latched);
-  map_ = server_.addChannel(protobufChannel("/tilam/map", "foxglove.PointCloud"), latched);
-  terrain_ = server_.addChannel(protobufChannel("/tilam/terrain", "foxglove.SceneUpdate"), latched);
-  imu_ = server_.addChannel(jsonChannel("/tilam/imu", "tilam.Imu",
+  pose_ = server_.addChannel(protobufChannel(topics::kPose, "foxglove.PoseInFrame"), latched);
+  trajectory_ = server_.addChannel(protobufChannel(topics::kTrajectory, "foxglove.PosesInFrame"), latched);
+  tf_ = server_.addChannel(protobufChannel(topics::kTf, "foxglove.FrameTransform"), live::ChannelOptions{false, 4});
+  scan_ = server_.addChannel(protobufChannel(topics::kScan, "foxglove.PointCloud"), latched);
+  map_ = server_.addChannel(protobufChannel(topics::kMap, "foxglove.PointCloud"), latched);
+  terrain_ = server_.addChannel(protobufChannel(topics::kTerrain, "foxglove.SceneUpdate"), latched);
+  imu_ = server_.addChannel(jsonChannel(topics::kImu, "tilam.Imu",
                                         {{"type", "object"},
                                          {"properties", numberProperties({"t_s", "roll_rad", "pitch_rad", "yaw_rad",
                                                                           "wx_rad_s", "wy_rad_s", "wz_rad_s"})}}),
                             live::ChannelOptions{false, 8});
-  status_ = server_.addChannel(jsonChannel("/tilam/status", "tilam.Status",
+  status_ = server_.addChannel(jsonChannel(topics::kStatus, "tilam.Status",
                                            {{"type", "object"},
                                             {"properties",
                                              {{"state", {{"type", "string"}}},

@@ -23,6 +23,7 @@
 #include "tilam/drivers/sim/simulator.h"
 #include "tilam/io/pcd.h"
 #include "tilam/io/session_recorder.h"
+#include "tilam/live/endpoint.h"
 #include "tilam/live/live_server.h"
 
 namespace {
@@ -37,26 +38,6 @@ void onSignal(int) { g_stop = true; }
 int failure(const std::string& message) {
   std::cerr << "tilam-robot: " << message << "\n";
   return cli::kExitFailure;
-}
-
-// "HOST:PORT"; the error names the argument.
-Result<std::pair<std::string, std::uint16_t>> parseListen(const std::string& text) {
-  const std::size_t colon = text.rfind(':');
-  if (colon == std::string::npos || colon == 0 || colon + 1 == text.size())
-    return Error("--listen '" + text + "': expected HOST:PORT, e.g. 127.0.0.1:8765");
-  const std::string port_text = text.substr(colon + 1);
-  std::size_t used = 0;
-  unsigned long port = 0;
-  try {
-    port = std::stoul(port_text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != port_text.size() || port > 65535)
-    return Error("--listen '" + text + "': the port '" + port_text + "' is not a number in 0..65535");
-  std::string host = text.substr(0, colon);
-  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
-  return std::make_pair(host, static_cast<std::uint16_t>(port));
 }
 
 struct Options {
@@ -76,11 +57,11 @@ struct Options {
 int run(const Options& o) {
   if (!o.sim) return failure("no device drivers are built in yet: pass --sim to run the simulated robot");
   if (!(o.speed > 0.0) || !std::isfinite(o.speed)) return failure("--speed must be a positive number");
-  Result<std::pair<std::string, std::uint16_t>> listen = parseListen(o.listen);
-  if (!listen) return failure(listen.message());
+  Result<live::Endpoint> listen = live::parseEndpoint(o.listen);
+  if (!listen) return failure("--listen " + listen.message());
   live::LiveServerSettings server_settings;
-  server_settings.host = listen->first;
-  server_settings.port = listen->second;
+  server_settings.host = listen->host;
+  server_settings.port = listen->port;
   server_settings.token = o.token;
   if (!(o.client_buffer_mib > 0.0) || !(o.client_buffer_mib <= 4096.0))
     return failure("--client-buffer-mib must be in (0, 4096]");

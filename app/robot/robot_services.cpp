@@ -5,6 +5,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "tilam/foxglove/topics.h"
+
 namespace tilam::robot {
 namespace {
 
@@ -73,18 +75,19 @@ RobotServices::RobotServices(live::LiveServer& server) {
         {"inliers", {{"type", "integer"}}},
         {"reason", {{"type", "string"}, {"description", "why the ICP gate rejected it; empty when accepted"}}}}},
       {"required", {"message", "scan", "accepted", "rmse_m", "inliers", "reason"}}};
-  server.addAsyncService(jsonService("/tilam/scan_now", "tilam.ScanNow", scan_response),
+  server.addAsyncService(jsonService(foxglove::topics::kScanNowService, "tilam.ScanNow", scan_response),
                          [this](std::string_view request, live::LiveServer::ServiceResponder reply) {
                            push(Kind::ScanNow, request, std::move(reply));
                          });
-  server.addAsyncService(jsonService("/tilam/merge_now", "tilam.MergeNow", merge_response),
+  server.addAsyncService(jsonService(foxglove::topics::kMergeNowService, "tilam.MergeNow", merge_response),
                          [this](std::string_view request, live::LiveServer::ServiceResponder reply) {
                            push(Kind::MergeNow, request, std::move(reply));
                          });
 }
 
 void RobotServices::push(Kind kind, std::string_view request, live::LiveServer::ServiceResponder reply) {
-  const std::string name = kind == Kind::ScanNow ? "/tilam/scan_now" : "/tilam/merge_now";
+  const std::string name =
+      kind == Kind::ScanNow ? foxglove::topics::kScanNowService : foxglove::topics::kMergeNowService;
   if (!request.empty()) {
     const nlohmann::json j = nlohmann::json::parse(request, nullptr, false);
     if (j.is_discarded() || !j.is_object() || !j.empty()) {

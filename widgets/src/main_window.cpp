@@ -32,6 +32,7 @@
 #include <QUrl>
 
 #include "tilam/core/pipeline/terrain_profile.h"
+#include "tilam/foxglove/topics.h"
 #include "tilam/inspector/live_model.h"
 #include "tilam/widgets/export_controller.h"
 #include "tilam/widgets/live_controller.h"
@@ -60,9 +61,6 @@ namespace {
 
 // What a tree item stands for.
 enum ItemRole { kViewRole = Qt::UserRole, kScanRole, kMethodRole };
-
-constexpr const char* kScanNowService = "/tilam/scan_now";
-constexpr const char* kMergeNowService = "/tilam/merge_now";
 
 }  // namespace
 
@@ -427,9 +425,9 @@ void MainWindow::disconnectFromRobot() {
   link_label_->setText(linkText());
 }
 
-void MainWindow::scanNow() { live_->callService(QString::fromLatin1(kScanNowService)); }
+void MainWindow::scanNow() { live_->callService(QString::fromLatin1(foxglove::topics::kScanNowService)); }
 
-void MainWindow::mergeNow() { live_->callService(QString::fromLatin1(kMergeNowService)); }
+void MainWindow::mergeNow() { live_->callService(QString::fromLatin1(foxglove::topics::kMergeNowService)); }
 
 void MainWindow::openRecordedSession() {
   if (recording_.isEmpty()) return statusBar()->showMessage(tr("No recording of the robot on this machine"), 5000);
