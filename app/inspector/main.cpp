@@ -24,8 +24,8 @@
 #include "tilam/io/atomic_file.h"
 #include "tilam/live/endpoint.h"
 #include "tilam/widgets/live_controller.h"
-#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/main_window.h"
+#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 
 namespace {
@@ -47,6 +47,7 @@ struct Options {
   double live_timeout_s = 600.0;
   std::string bench, bench_json;
   std::size_t bench_points = 10'000'000;
+  double robot_speed = 10.0;
 };
 
 // Renders one view of PATH to the screenshot file.
@@ -120,7 +121,6 @@ int grabLiveWindow(MainWindow& window, const live::LiveClientSettings& robot, do
   return writeWindowPng(window, png, "the main window watching " + window.live()->url().toStdString());
 }
 
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -163,8 +163,12 @@ int main(int argc, char** argv) {
   cli.add_option("--size", o.size, "Size of the rendered view, WIDTHxHEIGHT pixels")->capture_default_str();
   cli.add_option("--bench", o.bench,
                  "Measure instead of showing: 'render' (first frame and frame times of a large map, full and LOD) "
-                 "or 'gui-latency' (the longest GUI-thread stall during a merge and an export)");
-  cli.add_option("--bench-points", o.bench_points, "Points of the synthetic map of --bench render")
+                 "or 'gui-latency' (the longest GUI-thread stall while a large map opens, while a live robot run is "
+                 "watched, and -- with PATH -- while a session opens, merges and exports)");
+  cli.add_option("--bench-points", o.bench_points, "Points of the synthetic map of --bench render and gui-latency")
+      ->capture_default_str();
+  cli.add_option("--bench-robot-speed", o.robot_speed,
+                 "--bench gui-latency: speed of the tilam-robot --sim run it watches (K times real time)")
       ->capture_default_str();
   cli.add_option("--json", o.bench_json, "--bench: write the measurements as JSON to this file");
   try {
@@ -225,7 +229,8 @@ int main(int argc, char** argv) {
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));
 
   if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json);
-  if (o.bench == "gui-latency") return tilam::app::runGuiLatencyBench(o.path, o.bench_json);
+  if (o.bench == "gui-latency")
+    return tilam::app::runGuiLatencyBench(o.path, o.bench_points, o.robot_speed, o.bench_json);
   if (!o.screenshot.empty()) return renderView(o, request, settings, width, height);
 
   MainWindow window;

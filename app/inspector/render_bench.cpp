@@ -5,6 +5,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iostream>
 #include <random>
 #include <vector>
@@ -13,12 +14,16 @@
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QEventLoop>
+#include <QProcess>
 #include <QTimer>
 #include <nlohmann/json.hpp>
 
 #include "tilam/inspector/document.h"
+#include "tilam/inspector/live_model.h"
 #include "tilam/io/cloud_readers.h"
+#include "tilam/widgets/live_controller.h"
 #include "tilam/widgets/main_window.h"
+#include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
 
@@ -145,53 +150,185 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   return printJson(j, json);
 }
 
-int runGuiLatencyBench(const std::string& session, const std::string& json) {
-  if (session.empty()) return (std::cerr << "--bench gui-latency needs a session PATH\n", 2);
+namespace {
+
+// The GUI thread's heartbeat: a 5 ms timer; a gap between two ticks is the time the thread was busy.
+class Heartbeat {
+ public:
+  Heartbeat() {
+    timer_.setInterval(5);
+    QObject::connect(&timer_, &QTimer::timeout, [this] {
+      const qint64 now = clock_.nsecsElapsed();
+      const double gap_ms = (now - last_ns_) / 1e6;
+      worst_ms_ = std::max(worst_ms_, gap_ms);
+      over_ += gap_ms > kStallMs;
+      ++ticks_;
+      last_ns_ = now;
+    });
+    clock_.start();
+  }
+  void start() {
+    worst_ms_ = 0.0;
+    over_ = ticks_ = 0;
+    last_ns_ = start_ns_ = clock_.nsecsElapsed();
+    timer_.start();
+  }
+  nlohmann::ordered_json stop() {
+    timer_.stop();
+    const qint64 now = clock_.nsecsElapsed();
+    worst_ms_ = std::max(worst_ms_, (now - last_ns_) / 1e6);  // the stretch after the last tick counts too
+    return {{"wall_s", (now - start_ns_) / 1e9},
+            {"max_gui_stall_ms", worst_ms_},
+            {"stalls_over_50_ms", over_},
+            {"ticks", ticks_}};
+  }
+  static constexpr double kStallMs = 50.0;
+
+ private:
+  QTimer timer_;
+  QElapsedTimer clock_;
+  qint64 last_ns_ = 0, start_ns_ = 0;
+  double worst_ms_ = 0.0;
+  std::uint64_t over_ = 0, ticks_ = 0;
+};
+
+// Runs the event loop until `done` or `timeout_s`; false on the timeout. It sleeps between events (a 20 ms tick
+// wakes it to check): a busy wait would take a core from the robot and the renderer it measures.
+bool spinUntil(const std::function<bool()>& done, double timeout_s) {
+  QTimer tick;
+  tick.start(20);
+  const Clock::time_point t0 = Clock::now();
+  while (!done()) {
+    if (since(t0) > timeout_s) return false;
+    QApplication::processEvents(QEventLoop::WaitForMoreEvents);
+  }
+  return true;
+}
+
+// Until the window's view shows the newest request at full resolution.
+bool viewSettled(widgets::MainWindow& window) {
+  return !window.tasks()->busy() && !window.sceneBuilder()->busy() && !window.sceneView()->showsDecimatedCopy();
+}
+
+}  // namespace
+
+int runGuiLatencyBench(const std::string& session, std::size_t points, double robot_speed, const std::string& json) {
   widgets::MainWindow window;
   window.resize(1280, 800);
+  window.setOpenRecordingWhenRunEnds(false);
   window.show();
-  QElapsedTimer clock;
-  clock.start();
-  qint64 last = 0, worst = 0;
-  QTimer heartbeat;
-  heartbeat.setInterval(5);
-  QObject::connect(&heartbeat, &QTimer::timeout, [&] {
-    const qint64 now = clock.elapsed();
-    worst = std::max(worst, now - last);
-    last = now;
-  });
-  const auto phase = [&](const char* name, auto action, nlohmann::ordered_json& out) {
-    QEventLoop loop;
-    auto connection = QObject::connect(&window, &widgets::MainWindow::taskFinished, &loop, &QEventLoop::quit);
-    QObject::connect(&window, &widgets::MainWindow::errorShown, &loop, &QEventLoop::quit);
-    last = clock.elapsed();
-    worst = 0;
-    const qint64 start = last;
-    heartbeat.start();
-    action();
-    if (window.tasks()->busy()) loop.exec();
-    heartbeat.stop();
-    QObject::disconnect(connection);
-    out[name] = {{"wall_s", (clock.elapsed() - start) / 1000.0}, {"max_gui_stall_ms", worst}};
-  };
+  QApplication::processEvents();
+  Heartbeat heartbeat;
   nlohmann::ordered_json j;
   j["bench"] = "gui-latency";
-  j["session"] = session;
+  j["stall_target_ms"] = Heartbeat::kStallMs;
   nlohmann::ordered_json phases;
-  phase(
-      "open_and_run_methods", [&] { window.openPath(QString::fromStdString(session)); }, phases);
-  phase(
-      "icp_merge", [&] { window.mergeNextScan(); }, phases);
-  phase(
-      "accept", [&] { window.acceptMerge(true); }, phases);
-  const fs::path out = fs::temp_directory_path() / ("tilam-latency-" + std::to_string(::getpid()) + ".pcd");
-  phase(
-      "export_map", [&] { window.exportMap(QString::fromStdString(out.string())); }, phases);
+  std::string failure;
+  const auto fail = [&](const std::string& why) {
+    if (failure.empty()) failure = why;
+  };
+
+  // 1. A large map opens and is drawn.
+  const fs::path dir = fs::temp_directory_path() / ("tilam-latency-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    const fs::path pcd = dir / "map.pcd";
+    CloudWriteOptions options;
+    options.label_field = LabelField::Ground;
+    std::cerr << "writing a " << points << "-point map to " << pcd << "\n";
+    if (Status s = writePointCloud(pcd, syntheticMap(points), options); !s) {
+      std::cerr << "tilam-inspector: " << s.message() << '\n';
+      return 1;
+    }
+    heartbeat.start();
+    window.openPath(QString::fromStdString(pcd.string()));
+    if (!spinUntil([&] { return window.document() && viewSettled(window); }, 600.0))
+      fail("the " + std::to_string(points) + "-point map did not open within 600 s");
+    nlohmann::ordered_json phase = heartbeat.stop();
+    phase["points"] = points;
+    phases["open_large_map"] = phase;
+  }
+
+  // 2. A live robot run, watched to its end.
+  {
+    const QString robot_exe = QCoreApplication::applicationDirPath() + QStringLiteral("/tilam-robot");
+    QProcess robot;
+    robot.setProcessChannelMode(QProcess::SeparateChannels);
+    robot.start(robot_exe, {QStringLiteral("--sim"), QStringLiteral("--speed"), QString::number(robot_speed),
+                            QStringLiteral("--listen"), QStringLiteral("127.0.0.1:0")});
+    QString log;
+    int port = 0;
+    const bool listening =
+        robot.waitForStarted(20'000) && spinUntil(
+                                            [&] {
+                                              log += QString::fromUtf8(robot.readAllStandardError());
+                                              const int at = log.indexOf(QStringLiteral("serving ws://127.0.0.1:"));
+                                              if (at >= 0)
+                                                port = log.mid(at + 23).section(QLatin1Char(' '), 0, 0).toInt();
+                                              return port > 0;
+                                            },
+                                            120.0);
+    if (!listening) {
+      fail(robot_exe.toStdString() + " did not start listening: " + log.toStdString());
+    } else {
+      bool ended = false;
+      std::size_t updates = 0;
+      auto on_end = QObject::connect(&window, &widgets::MainWindow::robotRunEnded, [&] { ended = true; });
+      std::vector<double> build_ms, render_ms;
+      auto on_view = QObject::connect(&window, &widgets::MainWindow::viewShown, [&] {
+        ++updates;
+        build_ms.push_back(1000.0 * window.sceneView()->lastTimings().build_s);
+        render_ms.push_back(1000.0 * window.sceneView()->lastTimings().first_frame_s);
+      });
+      live::LiveClientSettings link;
+      link.port = static_cast<std::uint16_t>(port);
+      heartbeat.start();
+      window.connectToRobot(link);
+      if (!spinUntil([&] { return ended; }, 900.0)) fail("the robot's run did not end within 900 s");
+      spinUntil([&] { return viewSettled(window); }, 60.0);
+      nlohmann::ordered_json phase = heartbeat.stop();
+      phase["robot_speed"] = robot_speed;
+      phase["view_updates"] = updates;
+      // Where an update's GUI-thread time goes: the view's VTK data, and its first frame.
+      phase["view_update_build_median_ms"] = median(build_ms);
+      phase["view_update_render_median_ms"] = median(render_ms);
+      phase["view_update_build_max_ms"] = build_ms.empty() ? 0.0 : *std::max_element(build_ms.begin(), build_ms.end());
+      const inspector::LiveSnapshot live = window.live()->snapshot();
+      phase["map_points"] = live.map_W ? live.map_W->size() : 0;
+      phase["scans_merged"] = live.status.scans_merged;
+      phases["live_session"] = phase;
+      QObject::disconnect(on_end);
+      QObject::disconnect(on_view);
+      window.disconnectFromRobot();
+    }
+    robot.terminate();
+    if (!robot.waitForFinished(20'000)) robot.kill();
+  }
+
+  // 3. A session: opened (its methods run or read), merged, accepted, exported.
+  if (!session.empty()) {
+    const auto phase = [&](const char* name, const std::function<void()>& action) {
+      heartbeat.start();
+      action();
+      if (!spinUntil([&] { return viewSettled(window); }, 600.0)) fail(std::string(name) + " did not finish");
+      phases[name] = heartbeat.stop();
+    };
+    phase("open_and_run_methods", [&] { window.openPath(QString::fromStdString(session)); });
+    phase("icp_merge", [&] { window.mergeNextScan(); });
+    phase("accept", [&] { window.acceptMerge(true); });
+    const fs::path out = dir / "exported-map.pcd";
+    phase("export_map", [&] { window.exportMap(QString::fromStdString(out.string())); });
+  }
   std::error_code ec;
-  fs::remove(out, ec);
+  fs::remove_all(dir, ec);
   j["phases"] = phases;
-  j["last_error"] = window.lastError().toStdString();
-  return printJson(j, json);
+  double worst = 0.0;
+  for (const auto& [name, phase] : phases.items()) worst = std::max(worst, phase["max_gui_stall_ms"].get<double>());
+  j["max_gui_stall_ms"] = worst;
+  j["target_met"] = worst <= Heartbeat::kStallMs;
+  j["last_error"] = !failure.empty() ? failure : window.lastError().toStdString();
+  const int rc = printJson(j, json);
+  return failure.empty() ? rc : 1;
 }
 
 }  // namespace tilam::app

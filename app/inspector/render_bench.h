@@ -12,8 +12,11 @@ namespace tilam::app {
 /// when given). Returns the exit code.
 int runRenderBench(std::size_t points, int width, int height, const std::string& json);
 
-/// Opens `session` in the main window and runs an ICP merge, its accept and a map export, recording the longest
-/// gap between ticks of a 5 ms GUI-thread timer in each phase. Prints JSON (and writes it to `json`).
-int runGuiLatencyBench(const std::string& session, const std::string& json);
+/// How responsive the main window stays: a 5 ms GUI-thread timer's ticks are recorded while (1) a synthetic
+/// `points`-point map opens and is drawn, (2) the window watches a live tilam-robot --sim run (the robot binary
+/// beside this one, at `robot_speed` times real time) to its end, and (3) when `session` is given, it is opened,
+/// merged, accepted and exported. Each phase reports its longest gap between ticks (a GUI-thread stall), the
+/// number of gaps over 50 ms and its wall time. Prints JSON (and writes it to `json`). Returns the exit code.
+int runGuiLatencyBench(const std::string& session, std::size_t points, double robot_speed, const std::string& json);
 
 }  // namespace tilam::app

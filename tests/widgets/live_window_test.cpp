@@ -17,6 +17,7 @@
 #include <QImage>
 #include <QProcess>
 #include <QSignalSpy>
+#include <QTimer>
 
 #include "tilam/inspector/live_model.h"
 #include "tilam/widgets/live_controller.h"
@@ -46,13 +47,15 @@ std::uint16_t freeLoopbackPort() {
   return ok ? ntohs(address.sin_port) : 0;
 }
 
-// Spins the event loop until `done` holds or `timeout_ms` passes.
+// Runs the event loop until `done` holds or `timeout_ms` passes, sleeping between events (a 20 ms tick wakes it).
 bool waitFor(const std::function<bool()>& done, int timeout_ms) {
+  QTimer tick;
+  tick.start(20);
   QElapsedTimer clock;
   clock.start();
   while (!done()) {
     if (clock.elapsed() > timeout_ms) return false;
-    QApplication::processEvents(QEventLoop::AllEvents, 50);
+    QApplication::processEvents(QEventLoop::WaitForMoreEvents);
   }
   return true;
 }

@@ -76,6 +76,7 @@ MainWindow::MainWindow(QWidget* parent)
   buildDocks();
   buildControllers();
   buildMenus();
+  view_->setPointSize(static_cast<float>(point_size_->value()));  // the view keeps it for every scene
 
   progress_ = new QProgressBar;
   progress_->setRange(0, 1000);
@@ -541,7 +542,6 @@ void MainWindow::showScenes(std::vector<Scene> scenes, bool keep_camera) {
     view_->updateScene(std::move(scenes.front()));
   else
     view_->setScene(std::move(scenes.front()));
-  view_->setPointSize(static_cast<float>(point_size_->value()));
   refreshLayers();
 }
 
