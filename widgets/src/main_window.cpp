@@ -441,6 +441,11 @@ void MainWindow::setOpenRecordingWhenRunEnds(bool on) { auto_open_action_->setCh
 
 void MainWindow::setLiveMode(bool on) {
   live_mode_ = on;
+  // The robot runs with its own parameters and merges by itself (Merge now asks it to).
+  parameters_->setEnabled(!on);
+  merge_panel_->setEnabled(!on);
+  method_box_->setEnabled(!on);
+  if (on) profile_->setProfiles({});
   link_label_->setVisible(on);
   if (on)
     link_timer_->start();
