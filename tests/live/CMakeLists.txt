@@ -32,6 +32,12 @@ add_test(NAME live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_o
                  ${CMAKE_CURRENT_BINARY_DIR}/robot-load $<TARGET_FILE:live_probe>)
 set_tests_properties(live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_one PROPERTIES
                      FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 900)
+# Clients connecting and leaving in a loop during a recorded run (robot_reconnect_test.sh).
+add_test(NAME live.robot_serves_the_latched_state_to_every_reconnect_and_records_every_scan
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_reconnect_test.sh $<TARGET_FILE:tilam-robot>
+                 $<TARGET_FILE:tilam> ${TILAM_NODE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/robot-reconnect)
+set_tests_properties(live.robot_serves_the_latched_state_to_every_reconnect_and_records_every_scan PROPERTIES
+                     FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 900)
 
 # The services /tilam/scan_now and /tilam/merge_now, called by the npm client and ours (robot_services_test.sh).
 add_test(NAME live.robot_scan_now_and_merge_now_take_effect
