@@ -36,7 +36,7 @@ stop_robot() {
 }
 
 # --- 1. scan_now during the run.
-start_robot --sim --scenario paper --seed 3 --speed 4 --record "$out/session"
+start_robot --sim --scenario paper --seed 3 --speed 10 --record "$out/session"
 deadline=$((SECONDS + 120))
 until [ -f "$out/status0.json" ] && [ "$(field "$out/status0.json" 's.scans_processed >= 1')" = "true" ]; do
   [ $SECONDS -lt $deadline ] || fail "scan 0 was not processed within 120 s"
