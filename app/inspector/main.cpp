@@ -20,6 +20,7 @@
 
 #include "inspector/render_bench.h"
 #include "tilam/app/version.h"
+#include "tilam/inspector/live_model.h"
 #include "tilam/inspector/scenes.h"
 #include "tilam/io/atomic_file.h"
 #include "tilam/live/endpoint.h"
@@ -118,7 +119,11 @@ int grabLiveWindow(MainWindow& window, const live::LiveClientSettings& robot, do
   if (!ended)
     return fail("the robot's run did not end within " + std::to_string(static_cast<int>(timeout_s)) +
                 " s (--live-timeout-s); the link: " + window.linkText().toStdString());
-  return writeWindowPng(window, png, "the main window watching " + window.live()->url().toStdString());
+  const inspector::LiveSnapshot live = window.live()->snapshot();
+  return writeWindowPng(window, png,
+                        "the main window watching " + window.live()->url().toStdString() + ": run " +
+                            live.status.state + ", map " + std::to_string(live.map_W ? live.map_W->size() : 0) +
+                            " points, " + std::to_string(live.path_W.size()) + " path points");
 }
 
 }  // namespace

@@ -32,6 +32,12 @@ add_test(NAME live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_o
                  ${CMAKE_CURRENT_BINARY_DIR}/robot-load $<TARGET_FILE:live_probe>)
 set_tests_properties(live.robot_under_load_keeps_healthy_clients_and_bounds_a_stalled_one PROPERTIES
                      FIXTURES_REQUIRED live_npm LABELS live TIMEOUT 900)
+# The inspector and the npm client watching one run at the same time (robot_inspector_test.sh; needs X).
+add_test(NAME live.robot_streams_to_the_inspector_and_the_npm_client_at_once
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_inspector_test.sh $<TARGET_FILE:tilam-robot>
+                 $<TARGET_FILE:tilam-inspector> ${TILAM_NODE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/robot-inspector)
+set_tests_properties(live.robot_streams_to_the_inspector_and_the_npm_client_at_once PROPERTIES
+                     FIXTURES_REQUIRED live_npm LABELS "live;widgets" TIMEOUT 900)
 # Clients connecting and leaving in a loop during a recorded run (robot_reconnect_test.sh).
 add_test(NAME live.robot_serves_the_latched_state_to_every_reconnect_and_records_every_scan
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/robot_reconnect_test.sh $<TARGET_FILE:tilam-robot>
