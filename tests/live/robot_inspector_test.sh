@@ -10,7 +10,7 @@ robot=$1 inspector=$2 node_dir=$3 out=$4
 name=robot_inspector_test
 source "$(dirname "${BASH_SOURCE[0]}")/robot_test_lib.sh"
 [ -n "${DISPLAY:-}" ] || fail "the inspector needs an X display: run CTest under xvfb-run (packaging/test.sh does)"
-export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$out}"
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"  # Qt wants a private one
 
 start_robot --sim --scenario paper --seed 2 --speed 10
 "$inspector" --connect "127.0.0.1:$port" --window-screenshot "$out/inspector.png" --size 1280x800 \
