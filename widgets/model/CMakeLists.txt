@@ -4,11 +4,13 @@ tilam_library(inspector SOURCES
   include/tilam/inspector/cloud_colors.h
   include/tilam/inspector/document.h
   include/tilam/inspector/inspector_model.h
+  include/tilam/inspector/point_octree.h
   include/tilam/inspector/scene.h
   include/tilam/inspector/scenes.h
   src/cloud_colors.cpp
   src/document.cpp
   src/inspector_model.cpp
+  src/point_octree.cpp
   src/scene.cpp
   src/scenes.cpp
 )

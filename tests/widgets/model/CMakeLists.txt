@@ -1,5 +1,5 @@
 # The inspector model (tilam::inspector) without a display: scenes, the merge session, the export jobs.
 tilam_add_test(inspector_model_tests
-  SOURCES inspector_model_test.cpp scenes_test.cpp model_test_env.cpp
+  SOURCES inspector_model_test.cpp scenes_test.cpp point_octree_test.cpp model_test_env.cpp
   LIBS tilam::inspector tilam::io tilam::drivers
   LABELS widgets)
