@@ -30,18 +30,26 @@
 #include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
 #include <QApplication>
+#include <QPointer>
 #include <QTimer>
 #include <QVBoxLayout>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <limits>
 #include <map>
+#include <mutex>
+#include <stdexcept>
 #include <string_view>
+#include <thread>
+#include <utility>
 
 #include "tilam/inspector/cloud_colors.h"
+#include "tilam/inspector/point_octree.h"
 #include "tilam/io/atomic_file.h"
 
 namespace tilam::widgets {
@@ -62,10 +70,8 @@ namespace {
 template <class T>
 using Ptr = vtkSmartPointer<T>;
 
-constexpr std::size_t kDefaultLodThreshold = 2'000'000;
-// Points of the decimated copy drawn while the camera moves and for the first frame of a large cloud: about
-// 0.2 s a frame under Mesa's software renderer on this 2-core machine (README, `--bench render`).
-constexpr std::size_t kLodPoints = 400'000;
+// How long the entry points that need the built scene (pick, render, screenshot) wait for it.
+constexpr double kWaitForBuild_s = 600.0;
 
 // Axis-aligned bounds of everything in the scenes, world frame.
 struct Bounds {
@@ -120,10 +126,11 @@ Bounds sceneBounds(const std::vector<Scene>& scenes, bool for_camera = false) {
 
 void setColor(vtkProperty* property, const Rgb& c) { property->SetColor(c.r / 255.0, c.g / 255.0, c.b / 255.0); }
 
-// The points of `cloud` with index step `stride`, shifted, as one poly-vertex cell, coloured by `colors`.
+// The points `indices` of `cloud` (every point when null), shifted, as one poly-vertex cell, coloured by
+// `colors`.
 Ptr<vtkPolyData> cloudPolyData(const PointCloud& cloud, const std::vector<Rgb>& colors, const Eigen::Vector3d& shift,
-                               std::size_t stride) {
-  const std::size_t n = (cloud.size() + stride - 1) / stride;
+                               const std::vector<std::uint32_t>* indices) {
+  const std::size_t n = indices ? indices->size() : cloud.size();
   auto coords = Ptr<vtkFloatArray>::New();
   coords->SetNumberOfComponents(3);
   coords->SetNumberOfTuples(static_cast<vtkIdType>(n));
@@ -136,7 +143,8 @@ Ptr<vtkPolyData> cloudPolyData(const PointCloud& cloud, const std::vector<Rgb>& 
   auto connectivity = Ptr<vtkIdTypeArray>::New();
   connectivity->SetNumberOfTuples(static_cast<vtkIdType>(n));
   vtkIdType* ids = connectivity->WritePointer(0, static_cast<vtkIdType>(n));
-  for (std::size_t k = 0, i = 0; i < cloud.size(); i += stride, ++k) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = indices ? (*indices)[k] : k;
     const Eigen::Vector3d p = cloud.points[i] - shift;
     xyz[3 * k] = static_cast<float>(p.x());
     xyz[3 * k + 1] = static_cast<float>(p.y());
@@ -292,25 +300,108 @@ void styleText(vtkTextProperty* text, int size) {
 
 }  // namespace
 
+// A cloud layer's data, built on a worker thread: its colours' legend facts, and the VTK arrays of each octree
+// node (or of the whole layer when it has no octree).
+struct BuiltLayer {
+  std::optional<inspector::ColorRamp> ramp;
+  ColorMode mode_used = ColorMode::Class;
+  std::vector<std::int32_t> scan_values;  // the first ten distinct scan indices (ScanIndex legend)
+  std::shared_ptr<const inspector::PointOctree> octree;
+  std::vector<Ptr<vtkPolyData>> polys;  // one per octree node, or one
+};
+
+// Everything a scene set needs that is worth a thread: built from the scenes alone, shown by install().
+struct BuiltScenes {
+  Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  std::vector<std::vector<BuiltLayer>> layers;  // [scene][cloud layer]
+  double build_s = 0.0;
+};
+
+// One build on its worker thread. The GUI thread waits on `done` (waitUntilBuilt) or is called back.
+struct BuildJob {
+  std::uint64_t generation = 0;
+  std::atomic<bool> cancel{false};
+  std::mutex mutex;
+  std::condition_variable cv;
+  bool done = false;
+  std::optional<BuiltScenes> result;  // empty when cancelled
+};
+
+namespace {
+
+BuiltScenes buildScenes(const std::vector<Scene>& scenes, std::optional<ColorMode> override_mode,
+                        std::size_t octree_threshold, const std::atomic<bool>& cancel) {
+  const auto start = std::chrono::steady_clock::now();
+  BuiltScenes out;
+  // Whole metres: the shift is then exact in every format and readable in a debugger.
+  out.shift = sceneBounds(scenes).center().array().round().matrix();
+  for (const Scene& scene : scenes) {
+    std::vector<BuiltLayer>& layers = out.layers.emplace_back();
+    for (const CloudLayer& layer : scene.clouds) {
+      if (cancel) return out;
+      const ColorMode mode = override_mode && layer.color_mode != ColorMode::Fixed ? *override_mode : layer.color_mode;
+      const CloudColors colors = colorCloud(layer.cloud, mode, layer.color);
+      BuiltLayer& built = layers.emplace_back();
+      built.ramp = colors.ramp;
+      built.mode_used = colors.mode_used;
+      if (colors.mode_used == ColorMode::ScanIndex) {
+        std::vector<std::int32_t> values(layer.cloud.line.begin(), layer.cloud.line.end());
+        std::sort(values.begin(), values.end());
+        values.erase(std::unique(values.begin(), values.end()), values.end());
+        if (values.size() > 10) values.resize(10);
+        built.scan_values = std::move(values);
+      }
+      if (layer.cloud.size() <= octree_threshold) {
+        built.polys.push_back(cloudPolyData(layer.cloud, colors.rgb, out.shift, nullptr));
+        continue;
+      }
+      auto octree = std::make_shared<inspector::PointOctree>(inspector::PointOctree::build(layer.cloud.points));
+      for (const inspector::OctreeNode& node : octree->nodes()) {
+        if (cancel) return out;
+        built.polys.push_back(cloudPolyData(layer.cloud, colors.rgb, out.shift, &node.indices));
+      }
+      built.octree = std::move(octree);
+    }
+  }
+  out.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return out;
+}
+
+}  // namespace
+
 struct SceneView::Impl {
   QVTKOpenGLNativeWidget* widget = nullptr;
   vtkNew<vtkGenericOpenGLRenderWindow> window;
   std::vector<Ptr<vtkRenderer>> renderers;
-  std::vector<Scene> scenes;
+  // The scenes set last (shared with their build job) and the scenes shown.
+  std::shared_ptr<const std::vector<Scene>> scenes = std::make_shared<std::vector<Scene>>();
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();
   ColorMode override_mode = ColorMode::Class;
   bool has_override_mode = false;
   float point_size_px = 0.0f;  // 0: each layer's own
-  std::size_t lod_threshold = kDefaultLodThreshold;
+  LodSettings lod;
   bool lod_on = false;
   CameraPreset preset = CameraPreset::ThreeQuarter;
 
+  // What a layer name draws: a cloud layer's node actors (octree) or one actor, in one viewport.
+  struct Part {
+    std::size_t viewport = 0;
+    bool cloud = false;
+    std::shared_ptr<const inspector::PointOctree> octree;  // null: `actors` is one actor, drawn whole
+    std::vector<Ptr<vtkActor>> actors;
+  };
   struct LayerActors {
-    std::vector<Ptr<vtkActor>> full;  // one per viewport
-    std::vector<Ptr<vtkActor>> lod;   // decimated copies (large clouds only)
-    bool visible = true;
+    std::vector<Part> parts;
   };
   std::map<std::string, LayerActors> layers;
+  std::map<std::string, bool> visible;  // per layer name of the scenes set last
+  std::size_t drawn_points = 0;
+
+  std::uint64_t generation = 0;  // of the scenes set last
+  std::uint64_t shown = 0;       // of the scenes installed
+  bool keep_camera = false;      // the pending build is a recolouring: install keeps the camera
+  std::shared_ptr<BuildJob> job;
+  std::vector<std::pair<std::thread, std::shared_ptr<BuildJob>>> threads;
 
   vtkNew<vtkPointPicker> picker;
   bool measure_mode = false;
@@ -318,7 +409,31 @@ struct SceneView::Impl {
   Ptr<vtkActor> measure_actor;
   int press_x = 0, press_y = 0;
   double build_s = 0.0, first_frame_s = 0.0;
+
+  // Joins the threads whose jobs are done (never blocks for long: a superseded job stops at its next check).
+  void reap(bool all) {
+    for (auto it = threads.begin(); it != threads.end();) {
+      bool done = all;
+      if (!done) {
+        std::lock_guard<std::mutex> lock(it->second->mutex);
+        done = it->second->done;
+      }
+      if (done) {
+        it->first.join();
+        it = threads.erase(it);
+      } else {
+        ++it;
+      }
+    }
+  }
 };
+
+Status SceneView::LodSettings::validate() const {
+  if (moving_budget_points < 1) return Error("LodSettings.moving_budget_points: must be at least 1");
+  if (rest_budget_points < 1) return Error("LodSettings.rest_budget_points: must be at least 1");
+  if (!(min_spacing_px >= 0.0)) return Error("LodSettings.min_spacing_px: must be >= 0");
+  return Status::ok();
+}
 
 SceneView::SceneView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
   auto* layout = new QVBoxLayout(this);
@@ -332,25 +447,30 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
   vtkRenderWindowInteractor* interactor = impl_->window->GetInteractor();
   vtkNew<vtkInteractorStyleTrackballCamera> style;
   interactor->SetInteractorStyle(style);
-  const auto observe = [this, interactor](unsigned long event, auto handler) {
+  const auto observe = [this](vtkObject* subject, unsigned long event, auto handler) {
     vtkNew<vtkCallbackCommand> command;
     command->SetClientData(this);
     command->SetCallback(handler);
-    interactor->AddObserver(event, command);
+    subject->AddObserver(event, command);
   };
-  observe(vtkCommand::StartInteractionEvent,
+  observe(interactor, vtkCommand::StartInteractionEvent,
           [](vtkObject*, unsigned long, void* self, void*) { static_cast<SceneView*>(self)->setInteractiveLod(true); });
-  observe(vtkCommand::EndInteractionEvent, [](vtkObject*, unsigned long, void* self, void*) {
+  // While the camera moves the moving budget follows it (a choice takes well under a millisecond).
+  observe(style, vtkCommand::InteractionEvent, [](vtkObject*, unsigned long, void* self, void*) {
+    auto* view = static_cast<SceneView*>(self);
+    if (view->impl_->lod_on) view->selectNodes();
+  });
+  observe(interactor, vtkCommand::EndInteractionEvent, [](vtkObject*, unsigned long, void* self, void*) {
     static_cast<SceneView*>(self)->setInteractiveLod(false);
     static_cast<SceneView*>(self)->impl_->window->Render();
   });
-  observe(vtkCommand::LeftButtonPressEvent, [](vtkObject* caller, unsigned long, void* self, void*) {
+  observe(interactor, vtkCommand::LeftButtonPressEvent, [](vtkObject* caller, unsigned long, void* self, void*) {
     auto* view = static_cast<SceneView*>(self);
     const int* pos = static_cast<vtkRenderWindowInteractor*>(caller)->GetEventPosition();
     view->impl_->press_x = pos[0];
     view->impl_->press_y = pos[1];
   });
-  observe(vtkCommand::LeftButtonReleaseEvent, [](vtkObject* caller, unsigned long, void* self, void*) {
+  observe(interactor, vtkCommand::LeftButtonReleaseEvent, [](vtkObject* caller, unsigned long, void* self, void*) {
     auto* view = static_cast<SceneView*>(self);
     const int* pos = static_cast<vtkRenderWindowInteractor*>(caller)->GetEventPosition();
     if (std::abs(pos[0] - view->impl_->press_x) > 2 || std::abs(pos[1] - view->impl_->press_y) > 2) return;
@@ -361,21 +481,26 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
   });
 }
 
-SceneView::~SceneView() = default;
+SceneView::~SceneView() {
+  for (auto& entry : impl_->threads) entry.second->cancel = true;
+  impl_->reap(true);
+}
 
 void SceneView::setScene(Scene scene) {
-  impl_->scenes.clear();
-  impl_->scenes.push_back(std::move(scene));
-  impl_->preset = impl_->scenes.front().camera;
-  rebuild();
+  auto scenes = std::make_shared<std::vector<Scene>>();
+  scenes->push_back(std::move(scene));
+  impl_->scenes = std::move(scenes);
+  impl_->preset = impl_->scenes->front().camera;
+  startBuild(false);
 }
 
 void SceneView::setSplitScenes(Scene left, Scene right) {
-  impl_->scenes.clear();
-  impl_->scenes.push_back(std::move(left));
-  impl_->scenes.push_back(std::move(right));
-  impl_->preset = impl_->scenes.front().camera;
-  rebuild();
+  auto scenes = std::make_shared<std::vector<Scene>>();
+  scenes->push_back(std::move(left));
+  scenes->push_back(std::move(right));
+  impl_->scenes = std::move(scenes);
+  impl_->preset = impl_->scenes->front().camera;
+  startBuild(false);
 }
 
 void SceneView::setCloud(PointCloud cloud, ColorMode mode) {
@@ -390,140 +515,185 @@ void SceneView::setCloud(PointCloud cloud, ColorMode mode) {
   setScene(std::move(scene));
 }
 
-const std::vector<Scene>& SceneView::scenes() const { return impl_->scenes; }
+const std::vector<Scene>& SceneView::scenes() const { return *impl_->scenes; }
 
 void SceneView::setCloudColorMode(ColorMode mode) {
   impl_->override_mode = mode;
   impl_->has_override_mode = true;
-  // Keep the camera: recolouring is not a new scene.
-  vtkCamera* camera = impl_->renderers.empty() ? nullptr : impl_->renderers.front()->GetActiveCamera();
-  vtkNew<vtkCamera> saved;
-  if (camera) saved->DeepCopy(camera);
-  rebuild();
-  if (camera) impl_->renderers.front()->GetActiveCamera()->DeepCopy(saved);
-  impl_->window->Render();
+  // Keep the camera (and the layer toggles): recolouring is not a new scene.
+  startBuild(true);
 }
 
 void SceneView::setPointSize(float size_px) {
   impl_->point_size_px = size_px;
-  for (const Scene& scene : impl_->scenes) {
-    for (const CloudLayer& layer : scene.clouds) {
-      auto it = impl_->layers.find(layer.name);
-      if (it == impl_->layers.end()) continue;
-      for (auto& actor : it->second.full) actor->GetProperty()->SetPointSize(size_px);
-      for (auto& actor : it->second.lod) actor->GetProperty()->SetPointSize(size_px);
-    }
-  }
-  impl_->window->Render();
+  for (auto& [name, layer] : impl_->layers)
+    for (auto& part : layer.parts)
+      if (part.cloud)
+        for (auto& actor : part.actors) actor->GetProperty()->SetPointSize(size_px);
+  if (!building()) impl_->window->Render();
 }
 
 void SceneView::setLayerVisible(const std::string& name, bool visible) {
-  auto it = impl_->layers.find(name);
-  if (it == impl_->layers.end()) return;
-  it->second.visible = visible;
-  setInteractiveLod(impl_->lod_on);
+  auto it = impl_->visible.find(name);
+  if (it == impl_->visible.end()) return;
+  it->second = visible;
+  if (building()) return;
+  selectNodes();
   impl_->window->Render();
 }
 
 bool SceneView::isLayerVisible(const std::string& name) const {
-  auto it = impl_->layers.find(name);
-  return it != impl_->layers.end() && it->second.visible;
+  auto it = impl_->visible.find(name);
+  return it != impl_->visible.end() && it->second;
 }
 
-void SceneView::setLodThreshold(std::size_t points) { impl_->lod_threshold = points; }
+void SceneView::setLodSettings(const LodSettings& settings) {
+  if (Status s = settings.validate(); !s) throw std::invalid_argument(s.message());
+  impl_->lod = settings;
+}
+
+SceneView::LodSettings SceneView::lodSettings() const { return impl_->lod; }
+
+void SceneView::setLodThreshold(std::size_t points) { impl_->lod.octree_threshold_points = points; }
 
 void SceneView::setInteractiveLod(bool on) {
   impl_->lod_on = on;
-  for (auto& [name, layer] : impl_->layers) {
-    const bool lod = on && !layer.lod.empty();
-    for (auto& actor : layer.full) actor->SetVisibility(layer.visible && !lod);
-    for (auto& actor : layer.lod) actor->SetVisibility(layer.visible && lod);
-  }
+  selectNodes();
 }
 
-void SceneView::setCameraPreset(CameraPreset preset) {
-  impl_->preset = preset;
-  if (impl_->renderers.empty()) return;
-  vtkRenderer* renderer = impl_->renderers.front();
-  vtkCamera* camera = renderer->GetActiveCamera();
-  const Bounds bounds = sceneBounds(impl_->scenes, true);
-  const Eigen::Vector3d center = bounds.center() - impl_->shift;
-  const std::vector<Eigen::Vector3d>& path = impl_->scenes.front().path;
-  // Heading of the path's start (ThreeQuarter) and end (FollowPath), in the x-y plane.
-  const auto heading = [&](bool at_end) -> Eigen::Vector3d {
-    if (path.size() < 2) return Eigen::Vector3d(1, 0, 0);
-    const Eigen::Vector3d a = at_end ? path[path.size() - 2] : path.front();
-    const Eigen::Vector3d b = at_end ? path.back() : path[1];
-    Eigen::Vector3d d(b.x() - a.x(), b.y() - a.y(), 0.0);
-    for (std::size_t k = 2; d.norm() < 0.5 && k < path.size(); ++k) {
-      const Eigen::Vector3d& c = at_end ? path[path.size() - 1 - k] : path[k];
-      d = at_end ? Eigen::Vector3d(path.back() - c) : Eigen::Vector3d(c - path.front());
-      d.z() = 0.0;
-    }
-    return d.norm() > 1e-9 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d(1, 0, 0);
-  };
-  camera->SetFocalPoint(center.data());
-  switch (preset) {
-    case CameraPreset::Top:
-      camera->SetPosition(center.x(), center.y(), center.z() + 10.0);
-      camera->SetViewUp(0.0, 1.0, 0.0);
-      break;
-    case CameraPreset::Side:
-      camera->SetPosition(center.x(), center.y() - 10.0, center.z());
-      camera->SetViewUp(0.0, 0.0, 1.0);
-      break;
-    case CameraPreset::ThreeQuarter: {
-      const Eigen::Vector3d h = heading(false);
-      const Eigen::Vector3d left(-h.y(), h.x(), 0.0);
-      const Eigen::Vector3d eye = center - 1.6 * h - 0.6 * left + Eigen::Vector3d(0, 0, 1.3);
-      camera->SetPosition(eye.data());
-      camera->SetViewUp(0.0, 0.0, 1.0);
-      break;
-    }
-    case CameraPreset::FollowPath: {
-      const Eigen::Vector3d h = heading(true);
-      const Eigen::Vector3d end = (path.empty() ? bounds.center() : path.back()) - impl_->shift;
-      const Eigen::Vector3d eye = end - 4.0 * h + Eigen::Vector3d(0, 0, 2.5);
-      const Eigen::Vector3d look = end + 4.0 * h;
-      camera->SetPosition(eye.data());
-      camera->SetFocalPoint(look.data());
-      camera->SetViewUp(0.0, 0.0, 1.0);
-      camera->SetViewAngle(60.0);
-      renderer->ResetCameraClippingRange();
-      impl_->window->Render();
-      return;
-    }
-  }
-  camera->SetViewAngle(30.0);
-  if (bounds.valid()) {
-    const Eigen::Vector3d lo = bounds.lo - impl_->shift, hi = bounds.hi - impl_->shift;
-    double box[6] = {lo.x(), hi.x(), lo.y(), hi.y(), lo.z(), hi.z()};
-    renderer->ResetCamera(box);
-  } else {
-    renderer->ResetCamera();
-  }
-  camera->Zoom(preset == CameraPreset::ThreeQuarter ? 1.35 : 1.1);
-  renderer->ResetCameraClippingRange();
-  impl_->window->Render();
-}
+std::size_t SceneView::drawnPoints() const { return impl_->drawn_points; }
 
-void SceneView::rebuild() {
-  const auto build_start = std::chrono::steady_clock::now();
+bool SceneView::building() const { return impl_->shown != impl_->generation; }
+
+void SceneView::selectNodes() {
   Impl& d = *impl_;
+  d.drawn_points = 0;
+  inspector::OctreeSelectionSettings settings;
+  settings.budget_points = d.lod_on ? d.lod.moving_budget_points : d.lod.rest_budget_points;
+  settings.min_spacing_px = d.lod.min_spacing_px;
+  for (auto& [name, layer] : d.layers) {
+    auto vis = d.visible.find(name);
+    const bool on = vis == d.visible.end() || vis->second;
+    for (Impl::Part& part : layer.parts) {
+      if (!part.octree) {
+        for (auto& actor : part.actors) actor->SetVisibility(on);
+        if (on && part.cloud)
+          for (auto& actor : part.actors)
+            d.drawn_points += static_cast<std::size_t>(
+                vtkPolyData::SafeDownCast(actor->GetMapper()->GetInput())->GetNumberOfPoints());
+        continue;
+      }
+      for (auto& actor : part.actors) actor->SetVisibility(false);
+      if (!on) continue;
+      vtkRenderer* renderer = d.renderers[part.viewport];
+      vtkCamera* camera = renderer->GetActiveCamera();
+      const int* size = renderer->GetSize();
+      inspector::OctreeCamera cam;
+      double eye[3];
+      camera->GetPosition(eye);
+      cam.eye = Eigen::Vector3d(eye[0], eye[1], eye[2]) + d.shift;
+      cam.view_angle_deg = camera->GetViewAngle();
+      cam.viewport_height_px = std::max(1, size[1]);
+      cam.parallel = camera->GetParallelProjection() != 0;
+      cam.parallel_scale_m = camera->GetParallelScale();
+      // VTK's frustum planes (inward normals, left right bottom top near far) in the shifted frame, moved to
+      // the octree's: n.(p - shift) + d = n.p + (d - n.shift). Near and far follow the visible props' bounds,
+      // which the choice itself changes, so only the four side planes cull.
+      double planes[24];
+      camera->GetFrustumPlanes(static_cast<double>(std::max(1, size[0])) / std::max(1, size[1]), planes);
+      for (int k = 0; k < 4; ++k) {
+        const Eigen::Vector3d n(planes[4 * k], planes[4 * k + 1], planes[4 * k + 2]);
+        cam.planes[static_cast<std::size_t>(k)] =
+            Eigen::Vector4d(n.x(), n.y(), n.z(), planes[4 * k + 3] - n.dot(d.shift));
+      }
+      for (const int id : inspector::selectOctreeNodes(*part.octree, cam, settings)) {
+        part.actors[static_cast<std::size_t>(id)]->SetVisibility(true);
+        d.drawn_points += part.octree->nodes()[static_cast<std::size_t>(id)].indices.size();
+      }
+    }
+  }
+}
+
+void SceneView::startBuild(bool keep_camera) {
+  Impl& d = *impl_;
+  d.reap(false);
+  if (d.job) d.job->cancel = true;
+  // A recolouring keeps the camera, unless it supersedes a new scene that has not been shown yet.
+  d.keep_camera = keep_camera && (!building() || d.keep_camera);
+  if (!keep_camera) {
+    d.visible.clear();
+    for (const Scene& scene : *d.scenes) {
+      for (const auto& l : scene.clouds) d.visible[l.name] = true;
+      for (const auto& l : scene.polylines) d.visible[l.name] = true;
+      for (const auto& l : scene.markers) d.visible[l.name] = true;
+      for (const auto& l : scene.surfaces) d.visible[l.name] = true;
+    }
+  }
+  auto job = std::make_shared<BuildJob>();
+  job->generation = ++d.generation;
+  d.job = job;
+  const std::optional<ColorMode> mode = d.has_override_mode ? std::optional<ColorMode>(d.override_mode) : std::nullopt;
+  QPointer<SceneView> self(this);
+  d.threads.emplace_back(std::thread([job, scenes = d.scenes, mode, threshold = d.lod.octree_threshold_points, self] {
+                           BuiltScenes built = buildScenes(*scenes, mode, threshold, job->cancel);
+                           {
+                             std::lock_guard<std::mutex> lock(job->mutex);
+                             if (!job->cancel) job->result = std::move(built);
+                             job->done = true;
+                           }
+                           job->cv.notify_all();
+                           // Queued to the GUI thread; dropped when the view is gone (its destructor joins this thread
+                           // first).
+                           QMetaObject::invokeMethod(
+                               self.data(),
+                               [self, generation = job->generation] {
+                                 if (self) self->install(generation);
+                               },
+                               Qt::QueuedConnection);
+                         }),
+                         job);
+}
+
+bool SceneView::waitUntilBuilt(double timeout_s) {
+  Impl& d = *impl_;
+  if (!building()) return true;
+  {
+    std::unique_lock<std::mutex> lock(d.job->mutex);
+    if (!d.job->cv.wait_for(lock, std::chrono::duration<double>(timeout_s), [&] { return d.job->done; })) return false;
+  }
+  install(d.job->generation);
+  return !building();
+}
+
+void SceneView::install(std::uint64_t generation) {
+  Impl& d = *impl_;
+  if (generation != d.generation || d.shown == generation) return;  // superseded, or shown already
+  std::optional<BuiltScenes> built;
+  {
+    std::lock_guard<std::mutex> lock(d.job->mutex);
+    if (!d.job->done) return;
+    built = std::move(d.job->result);
+  }
+  d.reap(false);
+  if (!built) return;
+  d.shown = generation;
+  vtkNew<vtkCamera> saved;
+  const bool keep_camera = d.keep_camera && !d.renderers.empty();
+  if (keep_camera) saved->DeepCopy(d.renderers.front()->GetActiveCamera());
+  d.keep_camera = false;
   for (auto& renderer : d.renderers) d.window->RemoveRenderer(renderer);
   d.renderers.clear();
   d.layers.clear();
   d.measure_actor = nullptr;
   d.measure_first.reset();
-  const Bounds bounds = sceneBounds(d.scenes);
-  // Whole metres: the shift is then exact in every format and readable in a debugger.
-  d.shift = bounds.center().array().round().matrix();
+  d.shift = built->shift;
+  const std::vector<Scene>& scenes = *d.scenes;
 
-  const std::size_t n = d.scenes.size();
+  const std::size_t n = scenes.size();
   const int* view_size = d.window->GetSize();
   const int view_height = std::max(1, view_size[1]);
   for (std::size_t v = 0; v < n; ++v) {
-    const Scene& scene = d.scenes[v];
+    const Scene& scene = scenes[v];
     auto renderer = Ptr<vtkRenderer>::New();
     renderer->SetViewport(static_cast<double>(v) / n, 0.0, static_cast<double>(v + 1) / n, 1.0);
     renderer->GradientBackgroundOn();
@@ -537,48 +707,43 @@ void SceneView::rebuild() {
     std::vector<std::pair<std::string, Rgb>> legend_entries;
     Ptr<vtkScalarBarActor> bar;
 
-    for (const CloudLayer& layer : scene.clouds) {
+    for (std::size_t c = 0; c < scene.clouds.size(); ++c) {
+      const CloudLayer& layer = scene.clouds[c];
+      const BuiltLayer& data = built->layers[v][c];
       const ColorMode mode =
           d.has_override_mode && layer.color_mode != ColorMode::Fixed ? d.override_mode : layer.color_mode;
-      const CloudColors colors = colorCloud(layer.cloud, mode, layer.color);
-      const auto make_actor = [&](std::size_t stride) {
+      Impl::Part part;
+      part.viewport = v;
+      part.cloud = true;
+      part.octree = data.octree;
+      for (const auto& poly : data.polys) {
         auto mapper = Ptr<vtkPolyDataMapper>::New();
-        mapper->SetInputData(cloudPolyData(layer.cloud, colors.rgb, d.shift, stride));
+        mapper->SetInputData(poly);
         auto actor = Ptr<vtkActor>::New();
         actor->SetMapper(mapper);
         actor->GetProperty()->SetPointSize(d.point_size_px > 0.0f ? d.point_size_px : layer.point_size_px);
         actor->GetProperty()->SetOpacity(layer.opacity);
         actor->GetProperty()->LightingOff();
         renderer->AddActor(actor);
-        return actor;
-      };
-      Impl::LayerActors& actors = d.layers[layer.name];
-      actors.full.push_back(make_actor(1));
-      if (layer.cloud.size() > d.lod_threshold) {
-        auto lod = make_actor((layer.cloud.size() + kLodPoints - 1) / kLodPoints);
-        lod->SetVisibility(false);
-        actors.lod.push_back(lod);
+        part.actors.push_back(actor);
       }
+      d.layers[layer.name].parts.push_back(std::move(part));
       if (!layer.legend.empty()) {
-        if (colors.mode_used == ColorMode::Class) {
+        if (data.mode_used == ColorMode::Class) {
           legend_entries.emplace_back(layer.legend + ": ground", palette::kGround);
           legend_entries.emplace_back(layer.legend + ": non-ground", palette::kNonGround);
-        } else if (colors.mode_used == ColorMode::ScanIndex) {
-          std::vector<std::int32_t> values(layer.cloud.line.begin(), layer.cloud.line.end());
-          std::sort(values.begin(), values.end());
-          values.erase(std::unique(values.begin(), values.end()), values.end());
-          if (values.size() > 10) values.resize(10);
-          for (std::int32_t value : values)
+        } else if (data.mode_used == ColorMode::ScanIndex) {
+          for (std::int32_t value : data.scan_values)
             legend_entries.emplace_back(layer.legend + ": scan " + std::to_string(value),
                                         palette::category(std::max(value, 0)));
         } else {
           legend_entries.emplace_back(layer.legend, mode == ColorMode::Fixed ? layer.color : palette::ramp(0.6));
         }
       }
-      if (!bar && scene.show_color_bar && colors.ramp) {
+      if (!bar && scene.show_color_bar && data.ramp) {
         bar = Ptr<vtkScalarBarActor>::New();
-        bar->SetLookupTable(rampTable(colors.ramp->lo, colors.ramp->hi, colors.ramp->grey));
-        bar->SetTitle(colors.ramp->title.c_str());
+        bar->SetLookupTable(rampTable(data.ramp->lo, data.ramp->hi, data.ramp->grey));
+        bar->SetTitle(data.ramp->title.c_str());
       }
     }
     for (const SurfaceLayer& layer : scene.surfaces) {
@@ -595,7 +760,7 @@ void SceneView::rebuild() {
       actor->GetProperty()->SetAmbient(0.35);
       actor->GetProperty()->SetDiffuse(0.75);
       renderer->AddActor(actor);
-      d.layers[layer.name].full.push_back(actor);
+      d.layers[layer.name].parts.push_back({v, false, nullptr, {actor}});
       if (!layer.legend.empty()) legend_entries.emplace_back(layer.legend, palette::ramp(0.5));
       if (scene.show_color_bar) {
         bar = Ptr<vtkScalarBarActor>::New();
@@ -617,7 +782,7 @@ void SceneView::rebuild() {
       setColor(actor->GetProperty(), color);
       actor->GetProperty()->SetAmbient(0.5);
       renderer->AddActor(actor);
-      d.layers[name].full.push_back(actor);
+      d.layers[name].parts.push_back({v, false, nullptr, {actor}});
     };
     for (const PolylineLayer& layer : scene.polylines) {
       add_lines(layer.name, polylinePolyData(layer.points, layer.dashed, d.shift), layer.color, layer.radius_m);
@@ -678,19 +843,26 @@ void SceneView::rebuild() {
       renderer->AddViewProp(text);
     }
   }
-  // A large cloud shows its decimated copy first, then the full resolution from the event loop: the first
-  // frame comes after a fraction of the full frame's time, and the window stays responsive meanwhile.
-  bool any_lod = false;
-  for (const auto& entry : d.layers) any_lod = any_lod || !entry.second.lod.empty();
-  setInteractiveLod(any_lod);
-  d.build_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - build_start).count();
+  // A large cloud shows the moving budget first, then the rest budget from the event loop: the first frame
+  // comes after a fraction of the full frame's time.
+  bool any_octree = false;
+  for (const auto& entry : d.layers)
+    for (const auto& part : entry.second.parts) any_octree = any_octree || part.octree != nullptr;
+  d.lod_on = any_octree;
+  d.build_s = built->build_s;
   const auto render_start = std::chrono::steady_clock::now();
-  setCameraPreset(d.preset);
+  if (keep_camera) {
+    d.renderers.front()->GetActiveCamera()->DeepCopy(saved);
+    selectNodes();
+    d.window->Render();
+  } else {
+    setCameraPreset(d.preset);
+  }
   d.window->WaitForCompletion();
   d.first_frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
-  if (any_lod) {
-    QTimer::singleShot(0, this, [this] {
-      if (impl_->lod_on) {
+  if (any_octree) {
+    QTimer::singleShot(0, this, [this, generation] {
+      if (impl_->lod_on && impl_->shown == generation) {
         setInteractiveLod(false);
         impl_->window->Render();
       }
@@ -698,8 +870,77 @@ void SceneView::rebuild() {
   }
 }
 
+void SceneView::setCameraPreset(CameraPreset preset) {
+  impl_->preset = preset;
+  if (impl_->renderers.empty() || building()) return;  // install() applies it
+  vtkRenderer* renderer = impl_->renderers.front();
+  vtkCamera* camera = renderer->GetActiveCamera();
+  const Bounds bounds = sceneBounds(*impl_->scenes, true);
+  const Eigen::Vector3d center = bounds.center() - impl_->shift;
+  const std::vector<Eigen::Vector3d>& path = impl_->scenes->front().path;
+  // Heading of the path's start (ThreeQuarter) and end (FollowPath), in the x-y plane.
+  const auto heading = [&](bool at_end) -> Eigen::Vector3d {
+    if (path.size() < 2) return Eigen::Vector3d(1, 0, 0);
+    const Eigen::Vector3d a = at_end ? path[path.size() - 2] : path.front();
+    const Eigen::Vector3d b = at_end ? path.back() : path[1];
+    Eigen::Vector3d d(b.x() - a.x(), b.y() - a.y(), 0.0);
+    for (std::size_t k = 2; d.norm() < 0.5 && k < path.size(); ++k) {
+      const Eigen::Vector3d& c = at_end ? path[path.size() - 1 - k] : path[k];
+      d = at_end ? Eigen::Vector3d(path.back() - c) : Eigen::Vector3d(c - path.front());
+      d.z() = 0.0;
+    }
+    return d.norm() > 1e-9 ? Eigen::Vector3d(d.normalized()) : Eigen::Vector3d(1, 0, 0);
+  };
+  camera->SetFocalPoint(center.data());
+  switch (preset) {
+    case CameraPreset::Top:
+      camera->SetPosition(center.x(), center.y(), center.z() + 10.0);
+      camera->SetViewUp(0.0, 1.0, 0.0);
+      break;
+    case CameraPreset::Side:
+      camera->SetPosition(center.x(), center.y() - 10.0, center.z());
+      camera->SetViewUp(0.0, 0.0, 1.0);
+      break;
+    case CameraPreset::ThreeQuarter: {
+      const Eigen::Vector3d h = heading(false);
+      const Eigen::Vector3d left(-h.y(), h.x(), 0.0);
+      const Eigen::Vector3d eye = center - 1.6 * h - 0.6 * left + Eigen::Vector3d(0, 0, 1.3);
+      camera->SetPosition(eye.data());
+      camera->SetViewUp(0.0, 0.0, 1.0);
+      break;
+    }
+    case CameraPreset::FollowPath: {
+      const Eigen::Vector3d h = heading(true);
+      const Eigen::Vector3d end = (path.empty() ? bounds.center() : path.back()) - impl_->shift;
+      const Eigen::Vector3d eye = end - 4.0 * h + Eigen::Vector3d(0, 0, 2.5);
+      const Eigen::Vector3d look = end + 4.0 * h;
+      camera->SetPosition(eye.data());
+      camera->SetFocalPoint(look.data());
+      camera->SetViewUp(0.0, 0.0, 1.0);
+      camera->SetViewAngle(60.0);
+      selectNodes();
+      renderer->ResetCameraClippingRange();
+      impl_->window->Render();
+      return;
+    }
+  }
+  camera->SetViewAngle(30.0);
+  if (bounds.valid()) {
+    const Eigen::Vector3d lo = bounds.lo - impl_->shift, hi = bounds.hi - impl_->shift;
+    double box[6] = {lo.x(), hi.x(), lo.y(), hi.y(), lo.z(), hi.z()};
+    renderer->ResetCamera(box);
+  } else {
+    renderer->ResetCamera();
+  }
+  camera->Zoom(preset == CameraPreset::ThreeQuarter ? 1.35 : 1.1);
+  selectNodes();
+  renderer->ResetCameraClippingRange();
+  impl_->window->Render();
+}
+
 std::optional<Eigen::Vector3d> SceneView::pickPoint(int x, int y) {
   Impl& d = *impl_;
+  waitUntilBuilt(kWaitForBuild_s);
   if (d.renderers.empty()) return std::nullopt;
   const double ratio = devicePixelRatioF();
   const int height = d.window->GetSize()[1];
@@ -746,6 +987,7 @@ bool SceneView::measureMode() const { return impl_->measure_mode; }
 Eigen::Vector3d SceneView::shift() const { return impl_->shift; }
 
 double SceneView::renderNow() {
+  waitUntilBuilt(kWaitForBuild_s);
   const auto start = std::chrono::steady_clock::now();
   impl_->window->Render();
   impl_->window->WaitForCompletion();
@@ -757,7 +999,8 @@ SceneView::Timings SceneView::lastTimings() const { return {impl_->build_s, impl
 bool SceneView::showsDecimatedCopy() const { return impl_->lod_on; }
 
 Status SceneView::saveScreenshot(const std::filesystem::path& png) {
-  setInteractiveLod(false);  // screenshots are full resolution
+  if (!waitUntilBuilt(kWaitForBuild_s)) return Error(png.string() + ": the scene did not finish building");
+  setInteractiveLod(false);  // screenshots draw the rest budget
   impl_->window->Render();
   vtkNew<vtkWindowToImageFilter> grab;
   grab->SetInput(impl_->window);

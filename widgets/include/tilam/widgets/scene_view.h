@@ -2,6 +2,7 @@
 // The VTK 3D view inside a Qt widget: draws a Scene (scene.h), one viewport or two side by side.
 
 #include <cstddef>
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -17,8 +18,9 @@
 namespace tilam::widgets {
 
 /// A 3D view of one scene, or of two scenes side by side with one camera (a merge before and after).
-/// GUI thread only. Coordinates are shifted by one vector per scene set (shift()) before they become VTK's
-/// floats; picked points are returned in the world frame again, in double precision.
+/// GUI thread only (its scene data is built on its own worker threads). Coordinates are shifted by one vector per scene
+/// set (shift()) before they become VTK's floats; picked points are returned in the world frame again, in double
+/// precision.
 class SceneView : public QWidget {
   Q_OBJECT
 
@@ -44,10 +46,37 @@ class SceneView : public QWidget {
   bool isLayerVisible(const std::string& name) const;
   void setCameraPreset(inspector::CameraPreset preset);
 
-  /// Above this many points in a cloud layer, a decimated copy is drawn while the camera moves (LOD).
+  /// The level of detail: a cloud layer above `octree_threshold_points` is drawn from an octree
+  /// (point_octree.h), its nodes chosen per camera under a point budget; smaller layers are drawn whole.
+  struct LodSettings {
+    std::size_t octree_threshold_points = 2'000'000;
+    /// Points drawn at rest: 10 M-point maps draw in about 0.8 s under Mesa's software renderer and look as
+    /// the full cloud at 1280x800 (README, `--bench render`).
+    std::size_t rest_budget_points = 2'500'000;
+    /// Points drawn while the camera moves, and for the first frame of a new scene (about 0.1 s a frame).
+    std::size_t moving_budget_points = 400'000;
+    /// Nodes are refined while their point spacing projects to at least this many pixels; 0 with an
+    /// unlimited rest budget draws every point.
+    double min_spacing_px = 0.7;
+    [[nodiscard]] Status validate() const;  ///< names the bad field
+  };
+  /// Takes effect with the next scene (the threshold) and the next frame (budgets). Throws
+  /// std::invalid_argument when `settings` do not validate.
+  void setLodSettings(const LodSettings& settings);
+  LodSettings lodSettings() const;
+  /// Shorthand for the octree threshold of setLodSettings.
   void setLodThreshold(std::size_t points);
-  /// Whether the decimated copies are shown (set while the camera moves; settable for measurements).
+  /// Draws the moving budget (set while the camera moves; settable for measurements) or the rest budget.
   void setInteractiveLod(bool on);
+  /// Points the current node choice draws (every viewport; layers drawn whole count whole).
+  std::size_t drawnPoints() const;
+
+  /// Scenes are built (colours, octrees, VTK arrays) on a worker thread and shown when done; a newer scene
+  /// supersedes one still building. Whether a scene set is still building.
+  bool building() const;
+  /// Blocks until the last scene set is built and shown (without processing events); false on timeout.
+  /// pickPoint, renderNow and saveScreenshot wait by themselves.
+  bool waitUntilBuilt(double timeout_s);
 
   /// The world point (double precision) of the cloud point nearest to widget pixel (x, y), top-left origin;
   /// empty when no point is within a few pixels.
@@ -56,11 +85,12 @@ class SceneView : public QWidget {
   void setMeasureMode(bool on);
   bool measureMode() const;
 
-  /// Whether the decimated copies are drawn now (while the camera moves, and for the first frame of a large
-  /// cloud until the event loop draws the full resolution).
+  /// Whether the moving budget is drawn now (while the camera moves, and for the first frame of a large
+  /// cloud until the event loop draws the rest budget).
   bool showsDecimatedCopy() const;
 
-  /// Wall-clock seconds of the last scene change: building the VTK data, and rendering its first frame.
+  /// Wall-clock seconds of the last scene shown: building its data (worker thread), and rendering its first
+  /// frame (GUI thread).
   struct Timings {
     double build_s = 0.0;
     double first_frame_s = 0.0;
@@ -81,7 +111,9 @@ class SceneView : public QWidget {
   void distanceMeasured(double distance_m);
 
  private:
-  void rebuild();
+  void startBuild(bool keep_camera);
+  void install(std::uint64_t generation);
+  void selectNodes();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
