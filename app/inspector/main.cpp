@@ -38,7 +38,7 @@ struct Options {
   std::string path, view = "map", method = "tilam", terrain = "surface", color, camera, screenshot, size = "1280x800";
   int scan = -1;
   std::string window_screenshot;
-  std::string bench, bench_json;
+  std::string bench, bench_json, bench_out;
   std::size_t bench_points = 10'000'000;
 };
 
@@ -122,6 +122,8 @@ int main(int argc, char** argv) {
   cli.add_option("--bench-points", o.bench_points, "Points of the synthetic map of --bench render")
       ->capture_default_str();
   cli.add_option("--json", o.bench_json, "--bench: write the measurements as JSON to this file");
+  cli.add_option("--bench-out", o.bench_out,
+                 "--bench render: write its LOD and every-point frames as PNG into this existing directory");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -167,7 +169,7 @@ int main(int argc, char** argv) {
   QApplication::setOrganizationName(QStringLiteral("TILAM"));
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));
 
-  if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json);
+  if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json, o.bench_out);
   if (o.bench == "gui-latency") return tilam::app::runGuiLatencyBench(o.path, o.bench_json);
   if (!o.screenshot.empty()) return renderView(o, request, settings, width, height);
 

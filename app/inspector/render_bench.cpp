@@ -6,13 +6,16 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <random>
+#include <thread>
 #include <vector>
 
 #include <unistd.h>
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QEventLoop>
+#include <QImage>
 #include <QTimer>
 #include <nlohmann/json.hpp>
 
@@ -73,9 +76,85 @@ int printJson(const nlohmann::ordered_json& j, const std::string& path) {
   return 0;
 }
 
+// Pixel agreement of two equally sized images (the LOD frame against every point drawn).
+nlohmann::ordered_json compareImages(const QImage& a_in, const QImage& b_in) {
+  const QImage a = a_in.convertToFormat(QImage::Format_RGB888), b = b_in.convertToFormat(QImage::Format_RGB888);
+  nlohmann::ordered_json j;
+  if (a.size() != b.size() || a.isNull()) return j;
+  const int w = a.width(), h = a.height();
+  const auto channel = [](const QImage& img, int x, int y, int c) { return int(img.constScanLine(y)[3 * x + c]); };
+  const auto blurred = [&](const QImage& img) {
+    std::vector<float> out(static_cast<std::size_t>(w) * h * 3, 0.0f);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        for (int c = 0; c < 3; ++c) {
+          float sum = 0.0f;
+          int n = 0;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int xx = x + dx, yy = y + dy;
+              if (xx < 0 || yy < 0 || xx >= w || yy >= h) continue;
+              sum += static_cast<float>(channel(img, xx, yy, c));
+              ++n;
+            }
+          out[(static_cast<std::size_t>(y) * w + x) * 3 + c] = sum / static_cast<float>(n);
+        }
+    return out;
+  };
+  std::size_t differ = 0;
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      bool d = false;
+      for (int c = 0; c < 3; ++c) d = d || std::abs(channel(a, x, y, c) - channel(b, x, y, c)) > 24;
+      differ += d;
+    }
+  const std::vector<float> ba = blurred(a), bb = blurred(b);
+  std::size_t differ_blur = 0;
+  for (std::size_t i = 0; i < ba.size(); i += 3) {
+    bool d = false;
+    for (int c = 0; c < 3; ++c) d = d || std::abs(ba[i + c] - bb[i + c]) > 24.0f;
+    differ_blur += d;
+  }
+  const double total = static_cast<double>(w) * h;
+  j["pixels_differing_gt24"] = differ / total;
+  j["pixels_differing_gt24_after_3x3_blur"] = differ_blur / total;
+  return j;
+}
+
+// Fraction of pixels that differ (> 24/255 in a channel) from the empty view's: the cloud's coverage.
+double coverage(const QImage& image_in, const QImage& empty_in) {
+  const QImage a = image_in.convertToFormat(QImage::Format_RGB888), e = empty_in.convertToFormat(QImage::Format_RGB888);
+  if (a.size() != e.size() || a.isNull()) return 0.0;
+  std::size_t covered = 0;
+  for (int y = 0; y < a.height(); ++y) {
+    const uchar* pa = a.constScanLine(y);
+    const uchar* pe = e.constScanLine(y);
+    for (int x = 0; x < 3 * a.width(); x += 3) {
+      bool d = false;
+      for (int c = 0; c < 3; ++c) d = d || std::abs(int(pa[x + c]) - int(pe[x + c])) > 24;
+      covered += d;
+    }
+  }
+  return covered / (static_cast<double>(a.width()) * a.height());
+}
+
+// Runs the event loop until `done`, returning the longest single event-processing slice (seconds).
+template <class Done>
+double longestSliceUntil(Done done, double limit_s) {
+  double worst = 0.0;
+  const Clock::time_point t0 = Clock::now();
+  while (!done() && since(t0) < limit_s) {
+    const Clock::time_point t = Clock::now();
+    QApplication::processEvents(QEventLoop::AllEvents, 5);
+    worst = std::max(worst, since(t));
+    if (since(t) < 0.001) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return worst;
+}
+
 }  // namespace
 
-int runRenderBench(std::size_t points, int width, int height, const std::string& json) {
+int runRenderBench(std::size_t points, int width, int height, const std::string& json, const std::string& out_dir) {
   const fs::path dir = fs::temp_directory_path() / ("tilam-render-bench-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const fs::path pcd = dir / "map.pcd";
@@ -97,8 +176,10 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   view.setFixedSize(width, height);
   view.show();
   QApplication::processEvents();
-  // Three times (medians): open the file, build the scene, draw the first frame; then the full resolution.
-  std::vector<double> open_s, build_s, render_s, first_s, full_s;
+  const widgets::SceneView::LodSettings lod = view.lodSettings();
+  // Three times (medians): open the file; hand the cloud to the view (it builds off the GUI thread); the event
+  // loop until the first frame, then until the rest budget is drawn, recording the longest GUI-thread slice.
+  std::vector<double> open_s, set_s, build_s, render_s, first_s, full_s, slice_s;
   bool decimated = false;
   for (int repeat = 0; repeat < 3; ++repeat) {
     const Clock::time_point t0 = Clock::now();
@@ -108,38 +189,105 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
       return 1;
     }
     open_s.push_back(since(t0));  // read (the classes come from the file's `ground` field)
-    view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);  // VTK arrays, the first (decimated) frame
+    const Clock::time_point t1 = Clock::now();
+    view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);
+    const double set = since(t1);
+    set_s.push_back(set);
+    double slice = longestSliceUntil([&] { return !view.building(); }, 300.0);
     first_s.push_back(since(t0));
     build_s.push_back(view.lastTimings().build_s);
     render_s.push_back(view.lastTimings().first_frame_s);
     decimated = view.showsDecimatedCopy();
-    // The full resolution follows from the event loop.
-    const Clock::time_point t1 = Clock::now();
-    while (view.showsDecimatedCopy() && since(t1) < 120.0) QApplication::processEvents();
-    view.renderNow();
+    slice = std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy(); }, 120.0));
     full_s.push_back(since(t0));
+    slice_s.push_back(std::max(set, slice));
   }
   j["repeats"] = 3;
   j["open_median_s"] = median(open_s);
-  j["scene_build_median_s"] = median(build_s);
+  j["set_cloud_returns_median_s"] = median(set_s);
+  j["scene_build_off_thread_median_s"] = median(build_s);  // colours, octree, VTK arrays (worker thread)
   j["first_frame_render_median_s"] = median(render_s);
-  j["first_frame_decimated"] = decimated;
+  j["first_frame_moving_budget"] = decimated;
   j["first_frame_total_median_s"] = median(first_s);  // from opening the file to the first frame on screen
-  j["full_frame_total_median_s"] = median(full_s);    // ... to the full-resolution frame
+  j["rest_frame_total_median_s"] = median(full_s);    // ... to the frame of the rest budget
+  j["longest_gui_slice_open_to_refined_median_s"] = median(slice_s);
 
-  std::vector<double> full, lod;
-  for (int lod_on = 0; lod_on < 2; ++lod_on) {
-    view.setInteractiveLod(lod_on == 1);
+  // Frame times at rest and while moving (the interactive budget), orbiting between two presets.
+  std::vector<double> rest, moving, all;
+  std::size_t rest_points = 0, moving_points = 0, all_points = 0;
+  const auto frames = [&](std::vector<double>& out, std::size_t& drawn, bool interactive) {
+    view.setInteractiveLod(interactive);
     view.renderNow();
     for (int k = 0; k < 7; ++k) {
       view.setCameraPreset(k % 2 ? inspector::CameraPreset::Top : inspector::CameraPreset::ThreeQuarter);
-      view.setInteractiveLod(lod_on == 1);
-      (lod_on ? lod : full).push_back(view.renderNow());
+      view.setInteractiveLod(interactive);
+      out.push_back(view.renderNow());
+      drawn = std::max(drawn, view.drawnPoints());
+    }
+  };
+  frames(rest, rest_points, false);
+  frames(moving, moving_points, true);
+  view.setInteractiveLod(false);
+
+  // The LOD frames against every point drawn (an unlimited budget, no spacing limit), per preset.
+  nlohmann::ordered_json images;
+  const fs::path shots = !out_dir.empty() && fs::is_directory(out_dir) ? fs::path(out_dir) : dir;
+  widgets::SceneView::LodSettings everything = lod;
+  everything.rest_budget_points = std::numeric_limits<std::size_t>::max();
+  everything.min_spacing_px = 0.0;
+  for (const inspector::CameraPreset preset : {inspector::CameraPreset::ThreeQuarter, inspector::CameraPreset::Top}) {
+    const std::string name = preset == inspector::CameraPreset::Top ? "top" : "three-quarter";
+    view.setLodSettings(lod);
+    view.setCameraPreset(preset);
+    const fs::path lod_png = shots / ("render-bench-" + name + "-lod.png");
+    const fs::path full_png = shots / ("render-bench-" + name + "-all-points.png");
+    if (Status s = view.saveScreenshot(lod_png); !s) return (std::cerr << s.message() << '\n', 1);
+    const std::size_t lod_drawn = view.drawnPoints();
+    view.setLodSettings(everything);
+    view.setInteractiveLod(false);
+    for (int k = 0; k < 3; ++k) all.push_back(view.renderNow());
+    all_points = std::max(all_points, view.drawnPoints());
+    if (Status s = view.saveScreenshot(full_png); !s) return (std::cerr << s.message() << '\n', 1);
+    nlohmann::ordered_json c = compareImages(QImage(QString::fromStdString(lod_png.string())),
+                                             QImage(QString::fromStdString(full_png.string())));
+    c["lod_points"] = lod_drawn;
+    c["lod_png"] = lod_png.string();
+    c["all_points_png"] = full_png.string();
+    images[name] = c;
+  }
+  view.setLodSettings(lod);
+  // Coverage: pixels that differ from the empty view (an empty scene shows only the background).
+  {
+    view.setScene(inspector::Scene{});
+    const fs::path empty_png = dir / "empty.png";
+    if (Status s = view.saveScreenshot(empty_png); !s) return (std::cerr << s.message() << '\n', 1);
+    const QImage empty(QString::fromStdString(empty_png.string()));
+    for (auto& [name, c] : images.items()) {
+      c["coverage_lod"] = coverage(QImage(QString::fromStdString(c["lod_png"].get<std::string>())), empty);
+      c["coverage_all_points"] =
+          coverage(QImage(QString::fromStdString(c["all_points_png"].get<std::string>())), empty);
     }
   }
-  j["frame_full_median_s"] = median(full);
-  j["frame_lod_median_s"] = median(lod);
-  j["lod_points"] = std::min<std::size_t>(points, 400'000);
+  j["frame_rest_median_s"] = median(rest);
+  j["rest_points"] = rest_points;
+  j["frame_moving_median_s"] = median(moving);
+  j["moving_points"] = moving_points;
+  j["frame_all_points_median_s"] = median(all);
+  j["all_points"] = all_points;
+  j["images"] = images;
+
+  // The command-line screenshot of the map, as a user runs it (a fresh process: read, scene, octree, frame).
+  {
+    const fs::path png = shots / "render-bench-screenshot.png";
+    std::error_code ec;
+    const std::string command = "'" + fs::read_symlink("/proc/self/exe", ec).string() + "' '" + pcd.string() +
+                                "' --view map --screenshot '" + png.string() + "' --size " + std::to_string(width) +
+                                "x" + std::to_string(height) + " > /dev/null";
+    const Clock::time_point t0 = Clock::now();
+    const int rc = std::system(command.c_str());
+    j["screenshot_command_s"] = since(t0);
+    j["screenshot_command_ok"] = rc == 0;
+  }
   std::error_code ec;
   fs::remove_all(dir, ec);
   return printJson(j, json);

@@ -4,9 +4,11 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <optional>
+#include <random>
 #include <vector>
 
 #include <QVTKOpenGLNativeWidget.h>
@@ -178,7 +180,7 @@ TEST_F(SceneViewTest, HiddenLayerLeavesNoPixels) {
   EXPECT_GE(one.green, both.green) << "the column no longer hides ground behind it";
 }
 
-// Above the LOD threshold the decimated copy is drawn while the camera moves: fewer lit pixels, same place.
+// Above the octree threshold the moving budget is drawn while the camera moves: fewer lit pixels, same place.
 TEST_F(SceneViewTest, InteractiveLodDrawsTheDecimatedCopy) {
   PointCloud cloud;
   for (int i = 0; i < 1500; ++i)
@@ -201,6 +203,102 @@ TEST_F(SceneViewTest, InteractiveLodDrawsTheDecimatedCopy) {
   EXPECT_GT(full.green, 10000);
   EXPECT_GT(lod.green, 1000) << "the LOD copy is drawn";
   EXPECT_LE(lod.green, full.green);
+}
+
+// A 100 m x 100 m field of `n` random points (seeded) with 50 posts 3 m high: ground green, posts red.
+PointCloud randomField(std::size_t n) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  PointCloud cloud;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i % 10 == 0) {
+      const int post = static_cast<int>(i / 10 % 50);
+      const double a = 6.283185307179586 * u(rng);
+      cloud.points.emplace_back(10.0 + 16.0 * (post % 7) + 0.4 * std::cos(a),
+                                5.0 + 13.0 * (post / 7) + 0.4 * std::sin(a), 3.0 * u(rng));
+      cloud.label.push_back(PointLabel::NonGround);
+    } else {
+      const double x = 100.0 * u(rng), y = 100.0 * u(rng);
+      cloud.points.emplace_back(x, y, 0.3 * std::sin(0.2 * x));
+      cloud.label.push_back(PointLabel::Ground);
+    }
+  }
+  return cloud;
+}
+
+// Fraction of pixels where any channel differs by more than 24/255.
+double differingFraction(const QImage& a, const QImage& b) {
+  EXPECT_EQ(a.size(), b.size());
+  std::size_t differ = 0;
+  for (int y = 0; y < a.height(); ++y)
+    for (int x = 0; x < a.width(); ++x) {
+      const QColor p = a.pixelColor(x, y), q = b.pixelColor(x, y);
+      differ += std::abs(p.red() - q.red()) > 24 || std::abs(p.green() - q.green()) > 24 ||
+                std::abs(p.blue() - q.blue()) > 24;
+    }
+  return static_cast<double>(differ) / (static_cast<double>(a.width()) * a.height());
+}
+
+// Oracle: the same view with every point drawn (unlimited budget, no spacing limit). The rest budget draws a
+// third of the points and differs in 0.16 % of the pixels (measured); the bound of 1 % leaves room for other
+// rasterizers. An absurd budget of 1 k points differs in 41 % (measured), so the comparison can fail.
+TEST_F(SceneViewTest, OctreeLodLooksLikeEveryPointAndKeepsItsBudget) {
+  const PointCloud cloud = randomField(600'000);
+  SceneView view;
+  view.setFixedSize(400, 300);
+  view.show();
+  SceneView::LodSettings lod;
+  lod.octree_threshold_points = 100'000;
+  lod.rest_budget_points = 200'000;
+  lod.moving_budget_points = 50'000;
+  view.setLodSettings(lod);
+  view.setCloud(cloud, ColorMode::Class);
+  ASSERT_TRUE(view.waitUntilBuilt(300.0));
+  const fs::path dir = TILAM_TEST_OUTPUT_DIR;
+  const auto shot = [&](const SceneView::LodSettings& s, const std::string& name) {
+    view.setLodSettings(s);
+    EXPECT_TRUE(view.saveScreenshot(dir / name));
+    return QImage(QString::fromStdString((dir / name).string()));
+  };
+  SceneView::LodSettings every = lod;
+  every.rest_budget_points = std::numeric_limits<std::size_t>::max();
+  every.min_spacing_px = 0.0;
+  const QImage all = shot(every, "octree-all.png");
+  EXPECT_EQ(view.drawnPoints(), cloud.size()) << "every node drawn";
+  const QImage rest = shot(lod, "octree-rest.png");
+  EXPECT_LE(view.drawnPoints(), lod.rest_budget_points);
+  EXPECT_GT(view.drawnPoints(), 1000u);
+  view.setInteractiveLod(true);
+  EXPECT_LE(view.drawnPoints(), lod.moving_budget_points);
+  view.setInteractiveLod(false);
+  SceneView::LodSettings tiny = lod;
+  tiny.rest_budget_points = 1000;
+  const QImage coarse = shot(tiny, "octree-1k.png");
+  EXPECT_LE(view.drawnPoints(), 1000u);
+  const double rest_diff = differingFraction(rest, all), coarse_diff = differingFraction(coarse, all);
+  std::cout << "differing pixels: rest budget " << rest_diff << ", 1 k budget " << coarse_diff << "\n";
+  EXPECT_LT(rest_diff, 0.01);
+  EXPECT_GT(coarse_diff, 0.01) << "the comparison tells a broken LOD";
+}
+
+// setScene returns before the scene is built; a newer scene supersedes one still building, and only the newer
+// one is ever shown.
+TEST_F(SceneViewTest, NewerSceneSupersedesOneStillBuilding) {
+  SceneView view;
+  view.setFixedSize(320, 240);
+  view.show();
+  view.setLodThreshold(100'000);
+  view.setCloud(randomField(400'000), ColorMode::Class);
+  view.setCloud(groundAndColumn(), ColorMode::Class);
+  ASSERT_TRUE(view.waitUntilBuilt(300.0));
+  QApplication::processEvents();
+  EXPECT_FALSE(view.building());
+  EXPECT_EQ(view.scenes().front().clouds.front().cloud.size(), groundAndColumn().size());
+  EXPECT_EQ(view.drawnPoints(), groundAndColumn().size()) << "the small cloud is drawn whole, the large one never";
+  const fs::path png = fs::path(TILAM_TEST_OUTPUT_DIR) / "superseded.png";
+  ASSERT_TRUE(view.saveScreenshot(png));
+  const PixelCounts counts = countClassPixels(QImage(QString::fromStdString(png.string())));
+  EXPECT_GT(counts.red, 50) << "the column of the newer scene is shown";
 }
 
 }  // namespace

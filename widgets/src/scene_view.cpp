@@ -40,6 +40,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <future>
 #include <limits>
 #include <map>
 #include <mutex>
@@ -340,7 +341,13 @@ BuiltScenes buildScenes(const std::vector<Scene>& scenes, std::optional<ColorMod
     for (const CloudLayer& layer : scene.clouds) {
       if (cancel) return out;
       const ColorMode mode = override_mode && layer.color_mode != ColorMode::Fixed ? *override_mode : layer.color_mode;
-      const CloudColors colors = colorCloud(layer.cloud, mode, layer.color);
+      // The colours alongside the octree (independent; the octree takes two threads of its own).
+      std::future<CloudColors> coloring =
+          std::async(std::launch::async, [&layer, mode] { return colorCloud(layer.cloud, mode, layer.color); });
+      std::shared_ptr<inspector::PointOctree> octree;
+      if (layer.cloud.size() > octree_threshold)
+        octree = std::make_shared<inspector::PointOctree>(inspector::PointOctree::build(layer.cloud.points));
+      const CloudColors colors = coloring.get();
       BuiltLayer& built = layers.emplace_back();
       built.ramp = colors.ramp;
       built.mode_used = colors.mode_used;
@@ -351,11 +358,10 @@ BuiltScenes buildScenes(const std::vector<Scene>& scenes, std::optional<ColorMod
         if (values.size() > 10) values.resize(10);
         built.scan_values = std::move(values);
       }
-      if (layer.cloud.size() <= octree_threshold) {
+      if (!octree) {
         built.polys.push_back(cloudPolyData(layer.cloud, colors.rgb, out.shift, nullptr));
         continue;
       }
-      auto octree = std::make_shared<inspector::PointOctree>(inspector::PointOctree::build(layer.cloud.points));
       for (const inspector::OctreeNode& node : octree->nodes()) {
         if (cancel) return out;
         built.polys.push_back(cloudPolyData(layer.cloud, colors.rgb, out.shift, &node.indices));
@@ -601,7 +607,7 @@ void SceneView::selectNodes() {
       // which the choice itself changes, so only the four side planes cull.
       double planes[24];
       camera->GetFrustumPlanes(static_cast<double>(std::max(1, size[0])) / std::max(1, size[1]), planes);
-      for (int k = 0; k < 4; ++k) {
+      for (int k = 0; k < 4; ++k) {  // planes 4 and 5 stay zero: they cull nothing
         const Eigen::Vector3d n(planes[4 * k], planes[4 * k + 1], planes[4 * k + 2]);
         cam.planes[static_cast<std::size_t>(k)] =
             Eigen::Vector4d(n.x(), n.y(), n.z(), planes[4 * k + 3] - n.dot(d.shift));

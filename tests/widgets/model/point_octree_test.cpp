@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <set>
 #include <tuple>
@@ -196,6 +197,18 @@ TEST(OctreeSelection, StopsRefiningBelowTheMinimumSpacing) {
   const std::vector<int> coarse = selectOctreeNodes(tree, cameraAlongX(Eigen::Vector3d(-2000, 50, 10), 10), s);
   EXPECT_EQ(coarse.size(), 1u);
   EXPECT_GT(all, 10u);
+}
+
+// A default camera's planes are zero and cull nothing: an unlimited budget without a spacing limit draws all.
+TEST(OctreeSelection, DefaultPlanesCullNothingAndAnUnlimitedBudgetDrawsEveryNode) {
+  const std::vector<Eigen::Vector3d> points = terrain(60'000);
+  const PointOctree tree = PointOctree::build(points, smallNodes());
+  OctreeCamera cam;
+  cam.eye = Eigen::Vector3d(-50, -50, 80);
+  OctreeSelectionSettings s;
+  s.budget_points = std::numeric_limits<std::size_t>::max();
+  s.min_spacing_px = 0.0;
+  EXPECT_EQ(selectOctreeNodes(tree, cam, s).size(), tree.nodes().size());
 }
 
 }  // namespace

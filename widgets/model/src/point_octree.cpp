@@ -6,6 +6,7 @@
 #include <queue>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <utility>
 
 namespace tilam::inspector {
@@ -16,6 +17,76 @@ Status OctreeSettings::validate() const {
   if (max_depth < 0 || max_depth > 30) return Error("OctreeSettings.max_depth: must be in 0..30");
   return Status::ok();
 }
+
+namespace {
+
+// Keeps one point of `candidates` per cell of `node`'s grid in node.indices (the first in input order) and
+// returns the others by the octant they fall in. `stamp` marks the cells taken: stamp[cell] == mark.
+std::array<std::vector<std::uint32_t>, 8> splitNode(const std::vector<Eigen::Vector3d>& points, int g, OctreeNode& node,
+                                                    const std::vector<std::uint32_t>& candidates,
+                                                    std::vector<std::uint32_t>& stamp, std::uint32_t mark) {
+  std::array<std::vector<std::uint32_t>, 8> rest;
+  const double inv_cell = 1.0 / node.spacing_m;
+  for (const std::uint32_t i : candidates) {
+    int c[3];
+    for (int k = 0; k < 3; ++k)
+      c[k] = std::clamp(static_cast<int>(std::floor((points[i][k] - node.lo[k]) * inv_cell)), 0, g - 1);
+    const std::size_t key = (static_cast<std::size_t>(c[0]) * g + c[1]) * g + c[2];
+    if (stamp[key] != mark) {
+      stamp[key] = mark;
+      node.indices.push_back(i);
+    } else {
+      // The octant by the same cell coordinates, so a child's cube holds exactly the cells it inherits.
+      const int octant = (c[0] >= g / 2 ? 1 : 0) | (c[1] >= g / 2 ? 2 : 0) | (c[2] >= g / 2 ? 4 : 0);
+      rest[static_cast<std::size_t>(octant)].push_back(i);
+    }
+  }
+  return rest;
+}
+
+OctreeNode childOf(const OctreeNode& node, int octant, int parent_id) {
+  OctreeNode child;
+  child.size_m = 0.5 * node.size_m;
+  child.lo = node.lo + child.size_m * Eigen::Vector3d(octant & 1 ? 1 : 0, octant & 2 ? 1 : 0, octant & 4 ? 1 : 0);
+  child.depth = node.depth + 1;
+  child.parent = parent_id;
+  return child;
+}
+
+// The subtree under `root` (node 0 of the result; parent and child ids local to the result).
+std::vector<OctreeNode> buildSubtree(const std::vector<Eigen::Vector3d>& points, const OctreeSettings& settings,
+                                     OctreeNode root, std::vector<std::uint32_t> candidates) {
+  const int g = settings.grid_cells;
+  std::vector<std::uint32_t> stamp(static_cast<std::size_t>(g) * g * g, 0);
+  std::vector<OctreeNode> nodes;
+  root.parent = -1;
+  nodes.push_back(std::move(root));
+  std::vector<std::pair<int, std::vector<std::uint32_t>>> work;
+  work.emplace_back(0, std::move(candidates));
+  while (!work.empty()) {
+    auto [id, mine] = std::move(work.back());
+    work.pop_back();
+    OctreeNode& node = nodes[static_cast<std::size_t>(id)];
+    node.spacing_m = node.size_m / g;
+    if (mine.size() <= settings.max_leaf_points || node.depth >= settings.max_depth) {
+      node.indices = std::move(mine);
+      continue;
+    }
+    std::array<std::vector<std::uint32_t>, 8> rest =
+        splitNode(points, g, node, mine, stamp, static_cast<std::uint32_t>(id) + 1);
+    mine = {};
+    for (int o = 0; o < 8; ++o) {
+      if (rest[static_cast<std::size_t>(o)].empty()) continue;
+      const int child_id = static_cast<int>(nodes.size());
+      nodes.push_back(childOf(nodes[static_cast<std::size_t>(id)], o, id));
+      nodes[static_cast<std::size_t>(id)].children[static_cast<std::size_t>(o)] = child_id;
+      work.emplace_back(child_id, std::move(rest[static_cast<std::size_t>(o)]));
+    }
+  }
+  return nodes;
+}
+
+}  // namespace
 
 PointOctree PointOctree::build(const std::vector<Eigen::Vector3d>& points, const OctreeSettings& settings) {
   if (Status s = settings.validate(); !s) throw std::invalid_argument(s.message());
@@ -35,56 +106,50 @@ PointOctree PointOctree::build(const std::vector<Eigen::Vector3d>& points, const
   OctreeNode root;
   root.lo = lo - Eigen::Vector3d::Constant(1e-6 * extent);
   root.size_m = extent * (1.0 + 2e-6);
-  tree.nodes_.push_back(root);
-
-  const int g = settings.grid_cells;
-  // stamp[cell] == node + 1: the node has kept a point in that cell (one array for the whole build).
-  std::vector<std::uint32_t> stamp(static_cast<std::size_t>(g) * g * g, 0);
-  std::vector<std::pair<int, std::vector<std::uint32_t>>> work;
+  root.spacing_m = root.size_m / settings.grid_cells;
   std::vector<std::uint32_t> all(points.size());
   for (std::size_t i = 0; i < points.size(); ++i) all[i] = static_cast<std::uint32_t>(i);
-  work.emplace_back(0, std::move(all));
-  while (!work.empty()) {
-    auto [id, candidates] = std::move(work.back());
-    work.pop_back();
-    OctreeNode& node = tree.nodes_[static_cast<std::size_t>(id)];
-    node.spacing_m = node.size_m / g;
-    if (candidates.size() <= settings.max_leaf_points || node.depth >= settings.max_depth) {
-      node.indices = std::move(candidates);
-      continue;
-    }
-    const Eigen::Vector3d node_lo = node.lo;
-    const double cell = node.spacing_m, node_size = node.size_m;
-    const int node_depth = node.depth;
-    std::array<std::vector<std::uint32_t>, 8> rest;
-    std::vector<std::uint32_t> kept;
-    for (const std::uint32_t i : candidates) {
-      int c[3];
-      for (int k = 0; k < 3; ++k)
-        c[k] = std::clamp(static_cast<int>(std::floor((points[i][k] - node_lo[k]) / cell)), 0, g - 1);
-      const std::size_t key = (static_cast<std::size_t>(c[0]) * g + c[1]) * g + c[2];
-      if (stamp[key] != static_cast<std::uint32_t>(id) + 1) {
-        stamp[key] = static_cast<std::uint32_t>(id) + 1;
-        kept.push_back(i);
-      } else {
-        // The octant by the same cell coordinates, so a child's cube holds exactly the cells it inherits.
-        const int octant = (c[0] >= g / 2 ? 1 : 0) | (c[1] >= g / 2 ? 2 : 0) | (c[2] >= g / 2 ? 4 : 0);
-        rest[static_cast<std::size_t>(octant)].push_back(i);
-      }
-    }
-    candidates = {};
-    tree.nodes_[static_cast<std::size_t>(id)].indices = std::move(kept);
-    for (int o = 0; o < 8; ++o) {
-      if (rest[static_cast<std::size_t>(o)].empty()) continue;
-      OctreeNode child;
-      child.size_m = 0.5 * node_size;
-      child.lo = node_lo + child.size_m * Eigen::Vector3d(o & 1 ? 1 : 0, o & 2 ? 1 : 0, o & 4 ? 1 : 0);
-      child.depth = node_depth + 1;
-      child.parent = id;
-      const int child_id = static_cast<int>(tree.nodes_.size());
-      tree.nodes_.push_back(std::move(child));
-      tree.nodes_[static_cast<std::size_t>(id)].children[static_cast<std::size_t>(o)] = child_id;
-      work.emplace_back(child_id, std::move(rest[static_cast<std::size_t>(o)]));
+  if (all.size() <= settings.max_leaf_points || settings.max_depth == 0) {
+    tree.nodes_ = buildSubtree(points, settings, std::move(root), std::move(all));
+    return tree;
+  }
+  // The root here, then its children's subtrees on two threads (each subtree is independent), joined in
+  // octant order: the tree is the same as one thread would build.
+  const int g = settings.grid_cells;
+  std::array<std::vector<std::uint32_t>, 8> rest;
+  {
+    std::vector<std::uint32_t> stamp(static_cast<std::size_t>(g) * g * g, 0);
+    rest = splitNode(points, g, root, all, stamp, 1);
+  }
+  all = {};
+  std::array<std::vector<OctreeNode>, 8> subtrees;
+  std::array<std::size_t, 2> load{0, 0};
+  std::array<std::vector<int>, 2> share;
+  for (int o = 0; o < 8; ++o) {
+    if (rest[static_cast<std::size_t>(o)].empty()) continue;
+    const std::size_t t = load[0] <= load[1] ? 0 : 1;
+    load[t] += rest[static_cast<std::size_t>(o)].size();
+    share[t].push_back(o);
+  }
+  const auto run = [&](std::size_t t) {
+    for (const int o : share[t])
+      subtrees[static_cast<std::size_t>(o)] =
+          buildSubtree(points, settings, childOf(root, o, 0), std::move(rest[static_cast<std::size_t>(o)]));
+  };
+  std::thread helper(run, 1);
+  run(0);
+  helper.join();
+  tree.nodes_.push_back(std::move(root));
+  for (int o = 0; o < 8; ++o) {
+    std::vector<OctreeNode>& sub = subtrees[static_cast<std::size_t>(o)];
+    if (sub.empty()) continue;
+    const int offset = static_cast<int>(tree.nodes_.size());
+    tree.nodes_[0].children[static_cast<std::size_t>(o)] = offset;
+    for (OctreeNode& node : sub) {
+      node.parent = node.parent < 0 ? 0 : node.parent + offset;
+      for (int& child : node.children)
+        if (child >= 0) child += offset;
+      tree.nodes_.push_back(std::move(node));
     }
   }
   return tree;

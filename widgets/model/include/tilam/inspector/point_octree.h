@@ -43,7 +43,8 @@ class PointOctree {
  public:
   PointOctree() = default;
   /// Builds the tree over `points` (at most 2^32 - 1). Throws std::invalid_argument for bad settings.
-  /// Thread-safe (reads only its arguments); about 1 s for 10 M points on one core.
+  /// Thread-safe (reads only its arguments); uses two threads below the root. About 3 s for 10 M points on
+  /// this 2-core machine.
   static PointOctree build(const std::vector<Eigen::Vector3d>& points, const OctreeSettings& settings = {});
   const std::vector<OctreeNode>& nodes() const { return nodes_; }
   std::size_t numPoints() const { return num_points_; }
@@ -57,7 +58,9 @@ class PointOctree {
 struct OctreeCamera {
   Eigen::Vector3d eye = Eigen::Vector3d::Zero();
   /// The frustum's planes (a, b, c, d): a point p is inside when a p.x + b p.y + c p.z + d >= 0 for all six.
-  std::array<Eigen::Vector4d, 6> planes{};
+  /// An all-zero plane (the default) culls nothing.
+  std::array<Eigen::Vector4d, 6> planes = {Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(),
+                                           Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero(), Eigen::Vector4d::Zero()};
   double view_angle_deg = 30.0;   ///< vertical field of view (perspective)
   int viewport_height_px = 800;   ///< pixels the view angle spans
   bool parallel = false;          ///< parallel projection: `parallel_scale_m` is half the view's height
