@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -198,7 +199,7 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
     build_s.push_back(view.lastTimings().build_s);
     render_s.push_back(view.lastTimings().first_frame_s);
     decimated = view.showsDecimatedCopy();
-    slice = std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy(); }, 120.0));
+    slice = std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy() && !view.refining(); }, 120.0));
     full_s.push_back(since(t0));
     slice_s.push_back(std::max(set, slice));
   }
@@ -211,6 +212,38 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   j["first_frame_total_median_s"] = median(first_s);  // from opening the file to the first frame on screen
   j["rest_frame_total_median_s"] = median(full_s);    // ... to the frame of the rest budget
   j["longest_gui_slice_open_to_refined_median_s"] = median(slice_s);
+
+  const fs::path shots = !out_dir.empty() && fs::is_directory(out_dir) ? fs::path(out_dir) : dir;
+  // Once more with progressive refinement (the rest budget over event-loop turns of 150 k points): the longest
+  // GUI-thread slice, and the refined frame (as left on screen) against a one-shot frame of the same nodes.
+  {
+    widgets::SceneView::LodSettings progressive = lod;
+    progressive.refine_points_per_frame = 150'000;
+    view.setLodSettings(progressive);
+    Result<inspector::InspectorDocument> doc = inspector::openDocument(pcd);
+    if (!doc) return (std::cerr << "tilam-inspector: " << doc.message() << '\n', 1);
+    const Clock::time_point t0 = Clock::now();
+    view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);
+    double slice = since(t0);
+    slice = std::max(slice, longestSliceUntil([&] { return !view.building(); }, 300.0));
+    slice = std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy() && !view.refining(); }, 120.0));
+    j["progressive_longest_gui_slice_s"] = slice;
+    j["progressive_refined_after_s"] = since(t0);
+    const fs::path progressive_png = shots / "render-bench-progressive.png";
+    const fs::path one_shot_png = shots / "render-bench-one-shot.png";
+    if (Status s = view.saveScreenshot(progressive_png, false); !s) return (std::cerr << s.message() << '\n', 1);
+    if (Status s = view.saveScreenshot(one_shot_png); !s) return (std::cerr << s.message() << '\n', 1);
+    nlohmann::ordered_json c = compareImages(QImage(QString::fromStdString(progressive_png.string())),
+                                             QImage(QString::fromStdString(one_shot_png.string())));
+    std::size_t exact = 0;
+    const QImage a = QImage(QString::fromStdString(progressive_png.string())).convertToFormat(QImage::Format_RGB888);
+    const QImage b = QImage(QString::fromStdString(one_shot_png.string())).convertToFormat(QImage::Format_RGB888);
+    for (int y = 0; y < std::min(a.height(), b.height()); ++y)
+      exact += std::memcmp(a.constScanLine(y), b.constScanLine(y), static_cast<std::size_t>(3 * a.width())) != 0;
+    c["rows_not_identical"] = exact;
+    j["progressive_vs_one_shot"] = c;
+    view.setLodSettings(lod);
+  }
 
   // Frame times at rest and while moving (the interactive budget), orbiting between two presets.
   std::vector<double> rest, moving, all;
@@ -231,7 +264,6 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
 
   // The LOD frames against every point drawn (an unlimited budget, no spacing limit), per preset.
   nlohmann::ordered_json images;
-  const fs::path shots = !out_dir.empty() && fs::is_directory(out_dir) ? fs::path(out_dir) : dir;
   widgets::SceneView::LodSettings everything = lod;
   everything.rest_budget_points = std::numeric_limits<std::size_t>::max();
   everything.min_spacing_px = 0.0;

@@ -40,6 +40,7 @@
 #include <chrono>
 #include <cmath>
 #include <condition_variable>
+#include <functional>
 #include <future>
 #include <limits>
 #include <map>
@@ -402,6 +403,11 @@ struct SceneView::Impl {
   std::map<std::string, LayerActors> layers;
   std::map<std::string, bool> visible;  // per layer name of the scenes set last
   std::size_t drawn_points = 0;
+  std::vector<std::pair<Part*, int>> order;  // the selected octree nodes, coarse first
+  std::vector<Ptr<vtkProp>> overlays;        // legends, colour bars, captions
+  std::uint64_t selection = 0;               // counts node choices: a refinement stops when it is not its own
+  bool refining = false;
+  bool first_frame = false;  // a new scene's first frame: with refinement on, only one frame's points
 
   std::uint64_t generation = 0;  // of the scenes set last
   std::uint64_t shown = 0;       // of the scenes installed
@@ -435,6 +441,8 @@ struct SceneView::Impl {
 };
 
 Status SceneView::LodSettings::validate() const {
+  if (refine_points_per_frame > 0 && refine_points_per_frame < 1000)
+    return Error("LodSettings.refine_points_per_frame: must be 0 or at least 1000");
   if (moving_budget_points < 1) return Error("LodSettings.moving_budget_points: must be at least 1");
   if (rest_budget_points < 1) return Error("LodSettings.rest_budget_points: must be at least 1");
   if (!(min_spacing_px >= 0.0)) return Error("LodSettings.min_spacing_px: must be >= 0");
@@ -466,10 +474,8 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
     auto* view = static_cast<SceneView*>(self);
     if (view->impl_->lod_on) view->selectNodes();
   });
-  observe(interactor, vtkCommand::EndInteractionEvent, [](vtkObject*, unsigned long, void* self, void*) {
-    static_cast<SceneView*>(self)->setInteractiveLod(false);
-    static_cast<SceneView*>(self)->impl_->window->Render();
-  });
+  observe(interactor, vtkCommand::EndInteractionEvent,
+          [](vtkObject*, unsigned long, void* self, void*) { static_cast<SceneView*>(self)->refine(); });
   observe(interactor, vtkCommand::LeftButtonPressEvent, [](vtkObject* caller, unsigned long, void* self, void*) {
     auto* view = static_cast<SceneView*>(self);
     const int* pos = static_cast<vtkRenderWindowInteractor*>(caller)->GetEventPosition();
@@ -573,9 +579,22 @@ bool SceneView::building() const { return impl_->shown != impl_->generation; }
 
 void SceneView::selectNodes() {
   Impl& d = *impl_;
+  ++d.selection;
+  if (d.refining) {
+    d.refining = false;
+    for (auto& renderer : d.renderers) {
+      renderer->SetErase(true);
+      renderer->SetPreserveDepthBuffer(false);
+    }
+    for (auto& prop : d.overlays) prop->SetVisibility(true);
+    if (d.measure_actor) d.measure_actor->SetVisibility(true);
+  }
+  d.order.clear();
   d.drawn_points = 0;
   inspector::OctreeSelectionSettings settings;
   settings.budget_points = d.lod_on ? d.lod.moving_budget_points : d.lod.rest_budget_points;
+  if (d.first_frame && d.lod.refine_points_per_frame > 0)
+    settings.budget_points = std::min(settings.budget_points, d.lod.refine_points_per_frame);
   settings.min_spacing_px = d.lod.min_spacing_px;
   for (auto& [name, layer] : d.layers) {
     auto vis = d.visible.find(name);
@@ -614,6 +633,7 @@ void SceneView::selectNodes() {
       }
       for (const int id : inspector::selectOctreeNodes(*part.octree, cam, settings)) {
         part.actors[static_cast<std::size_t>(id)]->SetVisibility(true);
+        d.order.emplace_back(&part, id);
         d.drawn_points += part.octree->nodes()[static_cast<std::size_t>(id)].indices.size();
       }
     }
@@ -690,6 +710,9 @@ void SceneView::install(std::uint64_t generation) {
   for (auto& renderer : d.renderers) d.window->RemoveRenderer(renderer);
   d.renderers.clear();
   d.layers.clear();
+  d.order.clear();
+  d.overlays.clear();
+  d.refining = false;
   d.measure_actor = nullptr;
   d.measure_first.reset();
   d.shift = built->shift;
@@ -824,6 +847,7 @@ void SceneView::install(std::uint64_t generation) {
       legend->SetPosition2(w, h);
       styleText(legend->GetEntryTextProperty(), 14);
       renderer->AddViewProp(legend);
+      d.overlays.push_back(legend);
     }
     if (bar) {
       bar->SetNumberOfLabels(5);
@@ -836,6 +860,7 @@ void SceneView::install(std::uint64_t generation) {
       styleText(bar->GetLabelTextProperty(), fontSize(view_height, 12));
       bar->SetLabelFormat("%.2f");
       renderer->AddViewProp(bar);
+      d.overlays.push_back(bar);
     }
     std::string caption = scene.title;
     for (const std::string& note : scene.notes) caption += "\n" + note;
@@ -847,6 +872,7 @@ void SceneView::install(std::uint64_t generation) {
       text->GetPositionCoordinate()->SetCoordinateSystemToNormalizedViewport();
       text->SetPosition(0.015, 0.975);
       renderer->AddViewProp(text);
+      d.overlays.push_back(text);
     }
   }
   // A large cloud shows the moving budget first, then the rest budget from the event loop: the first frame
@@ -857,6 +883,7 @@ void SceneView::install(std::uint64_t generation) {
   d.lod_on = any_octree;
   d.build_s = built->build_s;
   const auto render_start = std::chrono::steady_clock::now();
+  d.first_frame = true;
   if (keep_camera) {
     d.renderers.front()->GetActiveCamera()->DeepCopy(saved);
     selectNodes();
@@ -865,16 +892,83 @@ void SceneView::install(std::uint64_t generation) {
     setCameraPreset(d.preset);
   }
   d.window->WaitForCompletion();
+  d.first_frame = false;
   d.first_frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
   if (any_octree) {
     QTimer::singleShot(0, this, [this, generation] {
-      if (impl_->lod_on && impl_->shown == generation) {
-        setInteractiveLod(false);
-        impl_->window->Render();
-      }
+      if (impl_->lod_on && impl_->shown == generation) refine();
     });
   }
 }
+
+void SceneView::refine() {
+  Impl& d = *impl_;
+  d.lod_on = false;
+  selectNodes();
+  const std::size_t per_frame = d.lod.refine_points_per_frame;
+  bool translucent = false;
+  for (auto& [name, layer] : d.layers)
+    for (auto& part : layer.parts)
+      for (auto& actor : part.actors) translucent = translucent || actor->GetProperty()->GetOpacity() < 1.0;
+  // Translucent props need their draw order (depth peeling): those scenes are drawn in one frame.
+  if (per_frame == 0 || d.drawn_points <= per_frame || translucent) {
+    d.window->Render();
+    return;
+  }
+  // Frames of about `per_frame` points each, coarse nodes first. The first frame clears and draws the
+  // scene's other props with the first nodes; each next one draws only its nodes over the last frame's colour
+  // and depth (no clear); a last one draws the overlays, which a one-shot frame draws after the geometry.
+  auto frames = std::make_shared<std::vector<std::vector<vtkActor*>>>(1);
+  std::size_t points = 0;
+  for (const auto& [part, id] : d.order) {
+    const std::size_t n = part->octree->nodes()[static_cast<std::size_t>(id)].indices.size();
+    if (points + n > per_frame && !frames->back().empty()) {
+      frames->emplace_back();
+      points = 0;
+    }
+    frames->back().push_back(part->actors[static_cast<std::size_t>(id)]);
+    points += n;
+  }
+  for (const auto& [part, id] : d.order) part->actors[static_cast<std::size_t>(id)]->SetVisibility(false);
+  for (vtkActor* actor : frames->front()) actor->SetVisibility(true);
+  for (auto& prop : d.overlays) prop->SetVisibility(false);
+  d.refining = true;
+  d.window->Render();
+  const std::uint64_t selection = d.selection;
+  // Step k > 0 draws frame k; step frames->size() draws the overlays and restores the one-shot state.
+  auto step = std::make_shared<std::function<void(std::size_t)>>();
+  *step = [this, frames, selection, weak = std::weak_ptr<std::function<void(std::size_t)>>(step)](std::size_t k) {
+    Impl& v = *impl_;
+    if (v.selection != selection || !v.refining) return;  // superseded by a new choice (camera, scene)
+    if (k == 1) {
+      for (auto& [name, layer] : v.layers)
+        for (auto& part : layer.parts)
+          for (auto& actor : part.actors) actor->SetVisibility(false);
+      if (v.measure_actor) v.measure_actor->SetVisibility(false);
+      for (auto& renderer : v.renderers) {
+        renderer->SetErase(false);
+        renderer->SetPreserveDepthBuffer(true);
+      }
+    } else {
+      for (vtkActor* actor : (*frames)[k - 1]) actor->SetVisibility(false);
+    }
+    if (k < frames->size()) {
+      for (vtkActor* actor : (*frames)[k]) actor->SetVisibility(true);
+    } else {
+      for (auto& prop : v.overlays) prop->SetVisibility(true);
+    }
+    v.window->Render();
+    if (k < frames->size()) {
+      if (auto next = weak.lock()) QTimer::singleShot(0, this, [next, k] { (*next)(k + 1); });
+      return;
+    }
+    // Back to the state of a one-shot frame of the same nodes: the next render draws the same image.
+    selectNodes();
+  };
+  QTimer::singleShot(0, this, [step] { (*step)(1); });
+}
+
+bool SceneView::refining() const { return impl_->refining; }
 
 void SceneView::setCameraPreset(CameraPreset preset) {
   impl_->preset = preset;
@@ -1004,14 +1098,17 @@ SceneView::Timings SceneView::lastTimings() const { return {impl_->build_s, impl
 
 bool SceneView::showsDecimatedCopy() const { return impl_->lod_on; }
 
-Status SceneView::saveScreenshot(const std::filesystem::path& png) {
+Status SceneView::saveScreenshot(const std::filesystem::path& png, bool render) {
   if (!waitUntilBuilt(kWaitForBuild_s)) return Error(png.string() + ": the scene did not finish building");
-  setInteractiveLod(false);  // screenshots draw the rest budget
-  impl_->window->Render();
+  if (render) {
+    setInteractiveLod(false);  // screenshots draw the rest budget
+    impl_->window->Render();
+  }
   vtkNew<vtkWindowToImageFilter> grab;
   grab->SetInput(impl_->window);
   grab->SetInputBufferTypeToRGB();
   grab->ReadFrontBufferOff();
+  grab->SetShouldRerender(render);
   grab->Update();
   // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
   vtkNew<vtkPNGWriter> writer;

@@ -58,6 +58,11 @@ class SceneView : public QWidget {
     /// Nodes are refined while their point spacing projects to at least this many pixels; 0 with an
     /// unlimited rest budget draws every point.
     double min_spacing_px = 0.7;
+    /// When not 0: when the camera stops (and after a new scene's first frame) the rest budget is drawn over
+    /// several event-loop turns of about this many points each, without clearing in between. Off by default:
+    /// QVTKOpenGLNativeWidget keeps the colour but not the depth between frames, so points drawn later cover
+    /// nearer ones drawn earlier (1-2 % of the pixels differ from a one-shot frame; README).
+    std::size_t refine_points_per_frame = 0;
     [[nodiscard]] Status validate() const;  ///< names the bad field
   };
   /// Takes effect with the next scene (the threshold) and the next frame (budgets). Throws
@@ -77,6 +82,8 @@ class SceneView : public QWidget {
   /// Blocks until the last scene set is built and shown (without processing events); false on timeout.
   /// pickPoint, renderNow and saveScreenshot wait by themselves.
   bool waitUntilBuilt(double timeout_s);
+  /// Whether the rest budget is being drawn progressively (over the next event-loop turns).
+  bool refining() const;
 
   /// The world point (double precision) of the cloud point nearest to widget pixel (x, y), top-left origin;
   /// empty when no point is within a few pixels.
@@ -102,7 +109,8 @@ class SceneView : public QWidget {
   /// Renders now; returns the wall-clock seconds the render took.
   double renderNow();
   /// Renders and writes the view as PNG (atomically: temp file, then rename). The error names the path.
-  [[nodiscard]] Status saveScreenshot(const std::filesystem::path& png);
+  /// `render` false: writes the frame drawn last as it is (e.g. the result of a progressive refinement).
+  [[nodiscard]] Status saveScreenshot(const std::filesystem::path& png, bool render = true);
 
  signals:
   /// A click picked this world point.
@@ -114,6 +122,7 @@ class SceneView : public QWidget {
   void startBuild(bool keep_camera);
   void install(std::uint64_t generation);
   void selectNodes();
+  void refine();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
