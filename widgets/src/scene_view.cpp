@@ -1123,17 +1123,25 @@ Status SceneView::saveScreenshot(const std::filesystem::path& png, bool render) 
 }
 
 Status renderScenesToPng(std::vector<Scene> scenes, int width, int height, const std::filesystem::path& png) {
+  using LodSettings = SceneView::LodSettings;
   if (scenes.empty() || scenes.size() > 2) return Error(png.string() + ": nothing to render");
   SceneView view;
   view.setFixedSize(width, height);
   view.show();
   QApplication::processEvents();
+  // One frame, so no octree: drawing every point once (1.5 s for 10 M points on llvmpipe) costs less than
+  // building the octree (3 s or more), and the image is exact.
+  LodSettings lod;
+  lod.octree_threshold_points = std::numeric_limits<std::size_t>::max();
+  view.setLodSettings(lod);
   if (scenes.size() == 1)
     view.setScene(std::move(scenes.front()));
   else
     view.setSplitScenes(std::move(scenes[0]), std::move(scenes[1]));
   QApplication::processEvents();
-  return view.saveScreenshot(png);
+  if (!view.waitUntilBuilt(kWaitForBuild_s)) return Error(png.string() + ": the scene did not finish building");
+  // Showing the scene drew its frame; it is written as drawn rather than drawn twice.
+  return view.saveScreenshot(png, false);
 }
 
 }  // namespace tilam::widgets

@@ -14,6 +14,14 @@
 namespace tilam::inspector {
 namespace {
 
+// One scene as a vector, moved in: `std::vector<Scene>{scene}` would copy it (an initializer list holds
+// copies), and a map scene holds the whole cloud.
+std::vector<Scene> single(Scene scene) {
+  std::vector<Scene> out;
+  out.push_back(std::move(scene));
+  return out;
+}
+
 std::string methodName(LocalizationMethod method) {
   switch (method) {
     case LocalizationMethod::Tilam:
@@ -424,7 +432,7 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         scene.clouds.front().legend = document.path.filename().string();
       }
       if (request.view == ViewKind::Ground) scene.title = "Ground separation, " + scene.title;
-      return std::vector<Scene>{std::move(scene)};
+      return single(std::move(scene));
     }
     case ViewKind::Terrain: {
       if (!document.isSession()) {
@@ -435,14 +443,14 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(*model));
         Scene scene = terrainScene(snapshot, ground, {});
         scene.title = "Terrain model of " + document.path.filename().string();
-        return std::vector<Scene>{std::move(scene)};
+        return single(std::move(scene));
       }
       const PipelineResult& r = runOf(runs, request.method);
       const TerrainSnapshot* snapshot = terrainSnapshotAt(r, request.scan);
       if (!snapshot) return Error(where + ": the " + toString(request.method) + " run built no terrain model");
       Result<PointCloud> scan = classifiedScan(document, snapshot->scan_index, settings.ground, &r);
       if (!scan) return scan.error();
-      return std::vector<Scene>{terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory)};
+      return single(terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory));
     }
     case ViewKind::Trajectory: {
       MethodRuns shown;
@@ -450,7 +458,7 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         runOf(runs, m);  // throws for a missing run
         shown[m] = runs.at(m);
       }
-      return std::vector<Scene>{trajectoryScene(*document.session, shown)};
+      return single(trajectoryScene(*document.session, shown));
     }
     case ViewKind::Merge: {
       const PipelineResult& r = runOf(runs, request.method);
@@ -477,11 +485,10 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         layer.cloud = document.cloud;
         layer.color_mode = request.color.value_or(ColorMode::Class);
         scene.clouds.push_back(std::move(layer));
-        return std::vector<Scene>{std::move(scene)};
+        return single(std::move(scene));
       }
       const PipelineResult& r = runOf(runs, request.method);
-      return std::vector<Scene>{
-          mapScene(r, request.method, document.session->markers, request.color.value_or(ColorMode::Class))};
+      return single(mapScene(r, request.method, document.session->markers, request.color.value_or(ColorMode::Class)));
     }
   }
   return Error(where + ": unknown view");
