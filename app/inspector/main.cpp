@@ -46,7 +46,7 @@ struct Options {
   std::string window_screenshot;
   std::string connect, token;
   double live_timeout_s = 600.0;
-  std::string bench, bench_json;
+  std::string bench, bench_json, bench_out;
   std::size_t bench_points = 10'000'000;
   double robot_speed = 10.0;
 };
@@ -176,6 +176,8 @@ int main(int argc, char** argv) {
                  "--bench gui-latency: speed of the tilam-robot --sim run it watches (K times real time)")
       ->capture_default_str();
   cli.add_option("--json", o.bench_json, "--bench: write the measurements as JSON to this file");
+  cli.add_option("--bench-out", o.bench_out,
+                 "--bench render: write its LOD and every-point frames as PNG into this existing directory");
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -233,7 +235,7 @@ int main(int argc, char** argv) {
   QApplication::setOrganizationName(QStringLiteral("TILAM"));
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));
 
-  if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json);
+  if (o.bench == "render") return tilam::app::runRenderBench(o.bench_points, width, height, o.bench_json, o.bench_out);
   if (o.bench == "gui-latency")
     return tilam::app::runGuiLatencyBench(o.path, o.bench_points, o.robot_speed, o.bench_json);
   if (!o.screenshot.empty()) return renderView(o, request, settings, width, height);

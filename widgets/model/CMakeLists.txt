@@ -6,12 +6,14 @@ tilam_library(inspector SOURCES
   include/tilam/inspector/document.h
   include/tilam/inspector/inspector_model.h
   include/tilam/inspector/live_model.h
+  include/tilam/inspector/point_octree.h
   include/tilam/inspector/scene.h
   include/tilam/inspector/scenes.h
   src/cloud_colors.cpp
   src/document.cpp
   src/inspector_model.cpp
   src/live_model.cpp
+  src/point_octree.cpp
   src/scene.cpp
   src/scene_parts.cpp
   src/scene_parts.h

@@ -260,15 +260,15 @@ Scene liveTrajectoryScene(const LiveSnapshot& s) {
 Result<std::vector<Scene>> buildLiveView(const LiveSnapshot& snapshot, ViewKind view, std::optional<ColorMode> mode) {
   switch (view) {
     case ViewKind::Map:
-      return std::vector<Scene>{liveMapScene(snapshot, mode.value_or(ColorMode::Class))};
+      return single(liveMapScene(snapshot, mode.value_or(ColorMode::Class)));
     case ViewKind::Scan:
-      return std::vector<Scene>{newestScanScene(snapshot, mode.value_or(ColorMode::Height))};
+      return single(newestScanScene(snapshot, mode.value_or(ColorMode::Height)));
     case ViewKind::Ground:
-      return std::vector<Scene>{newestScanScene(snapshot, mode.value_or(ColorMode::Class))};
+      return single(newestScanScene(snapshot, mode.value_or(ColorMode::Class)));
     case ViewKind::Terrain:
-      return std::vector<Scene>{liveTerrainScene(snapshot)};
+      return single(liveTerrainScene(snapshot));
     case ViewKind::Trajectory:
-      return std::vector<Scene>{liveTrajectoryScene(snapshot)};
+      return single(liveTrajectoryScene(snapshot));
     case ViewKind::Merge:
       break;
   }

@@ -1,8 +1,15 @@
 #include "scene_parts.h"
 
 #include <algorithm>
+#include <utility>
 
 namespace tilam::inspector::parts {
+
+std::vector<Scene> single(Scene scene) {
+  std::vector<Scene> out;
+  out.push_back(std::move(scene));
+  return out;
+}
 
 std::string methodName(LocalizationMethod method) {
   switch (method) {

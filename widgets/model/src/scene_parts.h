@@ -15,6 +15,9 @@
 
 namespace tilam::inspector::parts {
 
+/// One scene as a vector, moved in: `std::vector<Scene>{scene}` would copy it (an initializer list holds
+/// copies), and a map scene holds the whole cloud.
+std::vector<Scene> single(Scene scene);
 std::string methodName(LocalizationMethod method);  ///< "TILAM", "ICP-SLAM", "odometry"
 Rgb methodColor(LocalizationMethod method);
 /// Trajectory positions at least `step_m` apart (and the last one).
