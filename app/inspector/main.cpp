@@ -76,6 +76,7 @@ int renderView(const Options& o, ViewRequest request, const PipelineSettings& ba
 // Writes the window as PNG once its view is built (atomically).
 int writeWindowPng(MainWindow& window, const std::string& png, const std::string& what) {
   while (window.sceneBuilder()->busy()) QApplication::processEvents(QEventLoop::WaitForMoreEvents);
+  if (!window.sceneView()->waitUntilBuilt(120.0)) return fail(png + ": the view was not built within 120 s");
   QApplication::processEvents();
   // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
   QByteArray bytes;
@@ -107,8 +108,9 @@ int grabLiveWindow(MainWindow& window, const live::LiveClientSettings& robot, do
   QEventLoop loop;
   bool ended = false;
   QObject::connect(&window, &MainWindow::robotRunEnded, &loop, [&] { ended = true; });
+  // The view of the final state: built from the picture as it was when the run ended (no message follows).
   QObject::connect(&window, &MainWindow::viewShown, &loop, [&] {
-    if (ended) loop.quit();
+    if (ended && window.live()->shownRevision() == window.live()->snapshot().revision) loop.quit();
   });
   QObject::connect(&window, &MainWindow::errorShown, &loop, &QEventLoop::quit);
   QTimer::singleShot(static_cast<int>(1000.0 * timeout_s), &loop, &QEventLoop::quit);

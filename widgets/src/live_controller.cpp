@@ -167,6 +167,7 @@ void LiveController::rebuild() {
           // The camera takes the view's preset until the view has points or a surface to frame.
           const inspector::Scene& front = scenes->front();
           const bool framed = !front.clouds.empty() || !front.surfaces.empty();
+          shown_revision_ = revision;
           emit scenesReady(std::move(*scenes), first_);
           if (framed) first_ = false;
         } else {

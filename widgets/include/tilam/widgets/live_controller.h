@@ -54,6 +54,8 @@ class LiveController : public QObject {
   std::uint64_t badMessages() const;
 
   SceneBuilder& builder() { return builder_; }
+  /// The revision of the picture the last scenesReady showed (LiveSnapshot::revision); 0 before.
+  std::uint64_t shownRevision() const { return shown_revision_; }
   int min_rebuild_interval_ms = 200;
 
  signals:
@@ -84,6 +86,7 @@ class LiveController : public QObject {
   bool build_running_ = false;
   bool rebuild_wanted_ = false;
   std::uint64_t built_revision_ = 0;
+  std::uint64_t shown_revision_ = 0;
   bool run_ended_ = false;
   QTimer throttle_;
   QTimer log_timer_;
