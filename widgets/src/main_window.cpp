@@ -11,6 +11,7 @@
 #include <QDoubleSpinBox>
 #include <QDragEnterEvent>
 #include <QDropEvent>
+#include <QElapsedTimer>
 #include <QFileInfo>
 #include <QFormLayout>
 #include <QLabel>
@@ -338,6 +339,7 @@ void MainWindow::buildControllers() {
   connect(live_, &LiveController::scenesReady, this, [this](std::vector<Scene> scenes, bool first) {
     if (!live_mode_) return;
     showScenes(std::move(scenes), !first);
+    refreshLiveProfile();
     emit viewShown();
   });
   connect(live_, &LiveController::logged, this, &MainWindow::log);
@@ -445,6 +447,8 @@ void MainWindow::setLiveMode(bool on) {
   parameters_->setEnabled(!on);
   merge_panel_->setEnabled(!on);
   method_box_->setEnabled(!on);
+  live_profile_source_.reset();
+  live_profile_clock_.invalidate();
   if (on) profile_->setProfiles({});
   link_label_->setVisible(on);
   if (on)
@@ -628,6 +632,21 @@ void MainWindow::refreshProfile(int scan) {
     series.push_back(std::move(truth));
   }
   profile_->setProfiles(series);
+}
+
+void MainWindow::refreshLiveProfile() {
+  // The EKF's pitch and roll along the path so far, from the newest trajectory the robot sent: every 5 s and
+  // at the end of the run, at most 300 samples (redrawing the chart is the expensive part).
+  const inspector::LiveSnapshot snapshot = live_->snapshot();
+  const std::shared_ptr<const Trajectory>& trajectory = snapshot.trajectory;
+  if (!trajectory || trajectory->size() < 2 || trajectory == live_profile_source_) return;
+  if (live_profile_clock_.isValid() && live_profile_clock_.elapsed() < 5000 && !snapshot.status.ended()) return;
+  live_profile_clock_.start();
+  live_profile_source_ = trajectory;
+  ProfileSeries series;
+  series.name = tr("EKF (live)");
+  series.samples = terrainProfile(*trajectory, nullptr, std::max(0.1, pathLength(*trajectory) / 300.0));
+  profile_->setProfiles({series});
 }
 
 void MainWindow::refreshMergePanel() {

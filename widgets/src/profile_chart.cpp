@@ -107,6 +107,9 @@ double niceStep(double span) {
 // [lo, hi] with ticks every niceStep, anchored at 0, labelled with as many decimals as the step needs.
 void setAxisRange(QValueAxis* axis, double lo, double hi) {
   const double step = niceStep(hi - lo);
+  // Each call lays the ticks out at once: with the old interval over a much wider new range (a live profile
+  // growing from a few centimetres to metres) that was 30,000 ticks and 9 s. One tick over either range first.
+  axis->setTickInterval(std::max(hi - lo, axis->max() - axis->min()));
   axis->setRange(lo, hi);
   axis->setTickInterval(step);
   const int decimals = std::max(0, static_cast<int>(std::ceil(-std::log10(step) - 1e-9)));

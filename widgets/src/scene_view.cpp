@@ -6,6 +6,7 @@
 #include <vtkCallbackCommand.h>
 #include <vtkCamera.h>
 #include <vtkCellArray.h>
+#include <vtkDataSet.h>
 #include <vtkFloatArray.h>
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
@@ -401,6 +402,10 @@ struct SceneView::Impl {
     std::vector<Part> parts;
   };
   std::map<std::string, LayerActors> layers;
+  // The actors of replaced scenes, released a batch per event-loop turn: a 10 M-point scene has ~1600 node
+  // actors, and releasing them (their arrays and GL buffers) at once held the GUI thread for ~0.5 s.
+  std::vector<Ptr<vtkActor>> retired;
+  bool releasing = false;
   std::map<std::string, bool> visible;  // per layer name of the scenes set last
   std::size_t drawn_points = 0;
   std::vector<std::pair<Part*, int>> order;  // the selected octree nodes, coarse first
@@ -699,6 +704,25 @@ bool SceneView::waitUntilBuilt(double timeout_s) {
   return !building();
 }
 
+void SceneView::releaseRetired() {
+  Impl& d = *impl_;
+  if (d.releasing) return;
+  d.releasing = true;
+  QTimer::singleShot(0, this, [this] {
+    Impl& d = *impl_;
+    d.releasing = false;
+    // About 100 k points a batch (a node holds ~6 k on average): a few milliseconds each.
+    std::size_t points = 0;
+    while (!d.retired.empty() && points < 100'000) {
+      vtkMapper* mapper = d.retired.back()->GetMapper();
+      vtkDataSet* data = mapper ? mapper->GetInput() : nullptr;
+      points += data ? static_cast<std::size_t>(data->GetNumberOfPoints()) : 1000;
+      d.retired.pop_back();
+    }
+    if (!d.retired.empty()) releaseRetired();
+  });
+}
+
 void SceneView::install(std::uint64_t generation) {
   Impl& d = *impl_;
   if (generation != d.generation || d.shown == generation) return;  // superseded, or shown already
@@ -715,9 +739,16 @@ void SceneView::install(std::uint64_t generation) {
   const bool keep_camera = d.keep_camera && !d.renderers.empty();
   if (keep_camera) saved->DeepCopy(d.renderers.front()->GetActiveCamera());
   d.keep_camera = false;
-  for (auto& renderer : d.renderers) d.window->RemoveRenderer(renderer);
+  for (auto& renderer : d.renderers) {
+    d.window->RemoveRenderer(renderer);
+    renderer->RemoveAllViewProps();  // the actors live on in `layers` until they are retired
+  }
   d.renderers.clear();
+  for (auto& entry : d.layers)
+    for (Impl::Part& part : entry.second.parts)
+      for (Ptr<vtkActor>& actor : part.actors) d.retired.push_back(std::move(actor));
   d.layers.clear();
+  releaseRetired();
   d.order.clear();
   d.overlays.clear();
   d.refining = false;

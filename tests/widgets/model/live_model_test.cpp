@@ -61,6 +61,9 @@ TEST(LiveModel, PathIsTheTrajectoryThenThePosesReceivedAfterIt) {
   apply(model, t::kTrajectory, foxglove::encodePosesInFrame(9, "world", trajectory));
   ASSERT_EQ(model.snapshot().path_W.size(), 20u);
   EXPECT_TRUE(model.snapshot().path_W.back().isApprox(trajectory.back().translation()));
+  ASSERT_TRUE(model.snapshot().trajectory);
+  ASSERT_EQ(model.snapshot().trajectory->size(), trajectory.size());
+  EXPECT_TRUE(model.snapshot().trajectory->back().T_W_B.isApprox(trajectory.back(), 1e-12));
   // ... and the poses stamped after it extend it, closer ones than 5 cm left out.
   apply(model, t::kPose, foxglove::encodePoseInFrame(10, "world", at(1.2, 1.0)));
   apply(model, t::kPose, foxglove::encodePoseInFrame(11, "world", at(1.21, 1.0)));

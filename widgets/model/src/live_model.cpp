@@ -84,6 +84,10 @@ Result<bool> LiveModel::apply(std::string_view topic, std::string_view payload) 
     for (const TailPose& p : tail_)
       if (path.empty() || (p.x_W - path.back()).norm() >= kPathStepM) path.push_back(p.x_W);
     s.path_W = std::move(path);
+    auto trajectory = std::make_shared<Trajectory>();
+    trajectory->reserve(n);
+    for (std::size_t i = 0; i < n; ++i) trajectory->push_back({static_cast<double>(i), poses->T_frame_poses[i]});
+    s.trajectory = std::move(trajectory);
   } else if (topic == t::kScan || topic == t::kMap) {
     Result<foxglove::StampedPointCloud> cloud = foxglove::decodePointCloud(payload);
     if (!cloud) return onTopic(topic, cloud.error());

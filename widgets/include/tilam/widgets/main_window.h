@@ -5,10 +5,12 @@
 #include <memory>
 #include <optional>
 
+#include <QElapsedTimer>
 #include <QMainWindow>
 #include <QString>
 
 #include "tilam/core/pipeline/map_builder.h"
+#include "tilam/core/trajectory.h"
 #include "tilam/inspector/inspector_model.h"
 #include "tilam/live/live_client.h"
 
@@ -133,6 +135,7 @@ class MainWindow : public QMainWindow {
   /// keep_camera: the camera stays where it is (live updates of one view).
   void showScenes(std::vector<inspector::Scene> scenes, bool keep_camera = false);
   void setLiveMode(bool on);
+  void refreshLiveProfile();
   void refreshLiveActions();
   void showError(const QString& title, const QString& message);
   /// A background task's error: a dialog, unless the operator cancelled the task (then a log line).
@@ -154,8 +157,10 @@ class MainWindow : public QMainWindow {
   SceneBuilder* scene_builder_ = nullptr;
   std::uint64_t view_generation_ = 0;  // a file view's scenes are shown only if no newer view was asked for
   bool live_mode_ = false;
-  std::optional<inspector::ColorMode> live_color_;  // the colour the operator chose for the live view
-  QString recording_;                               // the robot's recording, when it is on this machine
+  std::optional<inspector::ColorMode> live_color_;         // the colour the operator chose for the live view
+  QString recording_;                                      // the robot's recording, when it is on this machine
+  std::shared_ptr<const Trajectory> live_profile_source_;  // the trajectory the profile plot shows
+  QElapsedTimer live_profile_clock_;                       // since the profile plot was last redrawn
   QLabel* link_label_ = nullptr;
   QTimer* link_timer_ = nullptr;
   QAction* disconnect_action_ = nullptr;

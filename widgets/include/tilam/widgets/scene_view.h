@@ -124,6 +124,8 @@ class SceneView : public QWidget {
  private:
   void startBuild(bool keep_camera);
   void install(std::uint64_t generation);
+  /// Releases the replaced scenes' actors a batch per event-loop turn.
+  void releaseRetired();
   void selectNodes();
   void refine();
   struct Impl;

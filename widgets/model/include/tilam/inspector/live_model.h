@@ -16,6 +16,7 @@
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/result.h"
 #include "tilam/core/terrain/terrain_mesh.h"
+#include "tilam/core/trajectory.h"
 #include "tilam/inspector/scene.h"
 #include "tilam/inspector/scenes.h"
 
@@ -42,6 +43,9 @@ struct LiveSnapshot {
   std::optional<Eigen::Isometry3d> pose;  ///< newest T_W_B (/tilam/pose)
   /// The path: the newest /tilam/trajectory, then the poses stamped after it (at least 5 cm apart).
   std::vector<Eigen::Vector3d> path_W;
+  /// The newest /tilam/trajectory with its attitudes (for the pitch/roll profile). The stream carries no times:
+  /// t_s is the pose's index.
+  std::shared_ptr<const Trajectory> trajectory;
   std::shared_ptr<const PointCloud> scan_W;      ///< newest used scan in W, label = its ground split
   int scan_index = -1;                           ///< that scan's index (its `scan` field), -1 before
   std::shared_ptr<const PointCloud> map_W;       ///< the global map, label = ground split, line = scan index
