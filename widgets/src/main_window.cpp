@@ -220,9 +220,7 @@ void MainWindow::buildDocks() {
           [this](int) { showView(model_.view().view, model_.view().scan); });
   connect(color_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int) {
     view_->setCloudColorMode(currentColorMode());
-    if (!live_mode_) return;
-    live_color_ = currentColorMode();
-    live_->setView(live_->view(), live_color_);
+    if (live_mode_) live_->setView(live_->view(), currentColorMode());
   });
   connect(point_size_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this,
           [this](double v) { view_->setPointSize(static_cast<float>(v)); });
@@ -383,7 +381,6 @@ void MainWindow::openPath(const QString& path) { session_->openPath(path); }
 void MainWindow::connectToRobot(const live::LiveClientSettings& settings) {
   if (Status s = live_->connectTo(settings); !s) return showError(tr("Cannot connect to the robot"), q(s.message()));
   recording_.clear();
-  live_color_.reset();
   statusBar()->clearMessage();
   setLiveMode(true);
   setWindowTitle(tr("TILAM Inspector — robot %1").arg(live_->url()));
@@ -562,7 +559,6 @@ void MainWindow::showView(ViewKind view, int scan) {
       return;
     }
     view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(view)));
-    live_color_.reset();
     live_->setView(view, std::nullopt);
     return;
   }

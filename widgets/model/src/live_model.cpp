@@ -18,8 +18,6 @@ namespace {
 
 constexpr double kPathStepM = 0.05;  // as the path of a recorded run (pathPoints)
 
-Error onTopic(std::string_view topic, const Error& e) { return Error(std::string(topic) + ": " + e.message()); }
-
 RobotStatus parseStatus(std::string_view payload) {
   const nlohmann::json j = nlohmann::json::parse(payload);  // throws on bad JSON: apply() reports it
   if (!j.is_object()) throw nlohmann::json::type_error::create(302, "the status is not a JSON object", &j);
@@ -61,7 +59,7 @@ Result<bool> LiveModel::apply(std::string_view topic, std::string_view payload) 
   LiveSnapshot& s = snapshot_;
   if (topic == t::kPose) {
     Result<foxglove::PoseInFrame> pose = foxglove::decodePoseInFrame(payload);
-    if (!pose) return onTopic(topic, pose.error());
+    if (!pose) return pose.error().withContext(std::string(topic));
     s.pose = pose->T_frame_pose;
     const Eigen::Vector3d x = s.pose->translation();
     if (s.path_W.empty() || (x - s.path_W.back()).norm() >= kPathStepM) {
@@ -70,7 +68,7 @@ Result<bool> LiveModel::apply(std::string_view topic, std::string_view payload) 
     }
   } else if (topic == t::kTrajectory) {
     Result<foxglove::PosesInFrame> poses = foxglove::decodePosesInFrame(payload);
-    if (!poses) return onTopic(topic, poses.error());
+    if (!poses) return poses.error().withContext(std::string(topic));
     // The robot's trajectory replaces the path; the poses stamped after it extend it.
     std::vector<Eigen::Vector3d> path;
     const std::size_t n = poses->T_frame_poses.size();
@@ -90,7 +88,7 @@ Result<bool> LiveModel::apply(std::string_view topic, std::string_view payload) 
     s.trajectory = std::move(trajectory);
   } else if (topic == t::kScan || topic == t::kMap) {
     Result<foxglove::StampedPointCloud> cloud = foxglove::decodePointCloud(payload);
-    if (!cloud) return onTopic(topic, cloud.error());
+    if (!cloud) return cloud.error().withContext(std::string(topic));
     auto shared = std::make_shared<const PointCloud>(std::move(cloud->cloud));
     if (topic == t::kScan) {
       s.scan_index = scanIndexOf(*shared);
@@ -100,7 +98,7 @@ Result<bool> LiveModel::apply(std::string_view topic, std::string_view payload) 
     }
   } else if (topic == t::kTerrain) {
     Result<foxglove::SceneUpdate> update = foxglove::decodeSceneUpdate(payload);
-    if (!update) return onTopic(topic, update.error());
+    if (!update) return update.error().withContext(std::string(topic));
     if (update->delete_all) s.terrain_W.reset();
     if (update->entities.empty()) {
       if (!update->delete_all) return false;

@@ -157,7 +157,6 @@ class MainWindow : public QMainWindow {
   SceneBuilder* scene_builder_ = nullptr;
   std::uint64_t view_generation_ = 0;  // a file view's scenes are shown only if no newer view was asked for
   bool live_mode_ = false;
-  std::optional<inspector::ColorMode> live_color_;         // the colour the operator chose for the live view
   QString recording_;                                      // the robot's recording, when it is on this machine
   std::shared_ptr<const Trajectory> live_profile_source_;  // the trajectory the profile plot shows
   QElapsedTimer live_profile_clock_;                       // since the profile plot was last redrawn
