@@ -46,7 +46,7 @@ target_link_libraries(tilam-bench-peers PRIVATE tilam::core tilam::io tilam::dri
 configure_file(bench_peers/open3d_registration.py ${CMAKE_CURRENT_BINARY_DIR}/open3d_registration.py COPYONLY)
 
 # tilam-inspector: the desktop application.
-add_executable(tilam-inspector inspector/main.cpp inspector/render_bench.cpp)
+add_executable(tilam-inspector inspector/main.cpp inspector/render_bench.cpp inspector/timed_application.cpp)
 tilam_target_defaults(tilam-inspector)
 target_link_libraries(tilam-inspector PRIVATE tilam::io tilam::inspector tilam::live tilam::widgets tilam_app_common CLI11::CLI11
                                               nlohmann_json::nlohmann_json VTK::GUISupportQt)

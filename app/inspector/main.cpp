@@ -19,6 +19,7 @@
 #include <QTimer>
 
 #include "inspector/render_bench.h"
+#include "inspector/timed_application.h"
 #include "tilam/app/version.h"
 #include "tilam/inspector/live_model.h"
 #include "tilam/inspector/scenes.h"
@@ -232,7 +233,7 @@ int main(int argc, char** argv) {
 
   // Before QApplication: the VTK widget needs its OpenGL format as the default.
   QSurfaceFormat::setDefaultFormat(QVTKOpenGLNativeWidget::defaultFormat());
-  QApplication app(argc, argv);
+  tilam::app::TimedApplication app(argc, argv);
   QApplication::setApplicationName(QStringLiteral("tilam-inspector"));
   QApplication::setOrganizationName(QStringLiteral("TILAM"));
   QApplication::setApplicationVersion(QStringLiteral(TILAM_VERSION));

@@ -9,6 +9,7 @@
 #include <functional>
 #include <iostream>
 #include <limits>
+#include <optional>
 #include <random>
 #include <thread>
 #include <vector>
@@ -22,6 +23,7 @@
 #include <QTimer>
 #include <nlohmann/json.hpp>
 
+#include "inspector/timed_application.h"
 #include "tilam/inspector/document.h"
 #include "tilam/inspector/live_model.h"
 #include "tilam/io/cloud_readers.h"
@@ -219,21 +221,33 @@ int runRenderBench(std::size_t points, int width, int height, const std::string&
   j["longest_gui_slice_open_to_refined_median_s"] = median(slice_s);
 
   const fs::path shots = !out_dir.empty() && fs::is_directory(out_dir) ? fs::path(out_dir) : dir;
-  // Once more with progressive refinement (the rest budget over event-loop turns of 150 k points): the longest
-  // GUI-thread slice, and the refined frame (as left on screen) against a one-shot frame of the same nodes.
+  // The progressive refinement (the default: the rest budget over event-loop turns) against one frame: the
+  // refined frame (as left on screen) against a one-shot frame of the same nodes, and the longest GUI-thread
+  // slice of each.
   {
+    // Opens the map into the view with `settings`; the longest GUI-thread slice until the rest frame is drawn.
+    const auto show = [&](const widgets::SceneView::LodSettings& settings) -> std::optional<double> {
+      view.setLodSettings(settings);
+      Result<inspector::InspectorDocument> doc = inspector::openDocument(pcd);
+      if (!doc) return (std::cerr << "tilam-inspector: " << doc.message() << '\n', std::nullopt);
+      const Clock::time_point t0 = Clock::now();
+      view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);
+      double slice = since(t0);
+      slice = std::max(slice, longestSliceUntil([&] { return !view.building(); }, 300.0));
+      return std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy() && !view.refining(); }, 120.0));
+    };
+    widgets::SceneView::LodSettings one_shot = lod;
+    one_shot.refine_points_per_frame = 0;
+    const std::optional<double> one_shot_slice = show(one_shot);
+    if (!one_shot_slice) return 1;
+    j["one_shot_longest_gui_slice_s"] = *one_shot_slice;
     widgets::SceneView::LodSettings progressive = lod;
-    progressive.refine_points_per_frame = 150'000;
-    view.setLodSettings(progressive);
-    Result<inspector::InspectorDocument> doc = inspector::openDocument(pcd);
-    if (!doc) return (std::cerr << "tilam-inspector: " << doc.message() << '\n', 1);
+    if (progressive.refine_points_per_frame == 0) progressive.refine_points_per_frame = 25'000;
     const Clock::time_point t0 = Clock::now();
-    view.setCloud(std::move(doc->cloud), inspector::ColorMode::Class);
-    double slice = since(t0);
-    slice = std::max(slice, longestSliceUntil([&] { return !view.building(); }, 300.0));
-    slice = std::max(slice, longestSliceUntil([&] { return !view.showsDecimatedCopy() && !view.refining(); }, 120.0));
-    j["progressive_longest_gui_slice_s"] = slice;
-    j["progressive_refined_after_s"] = since(t0);
+    const std::optional<double> slice = show(progressive);
+    if (!slice) return 1;
+    j["progressive_longest_gui_slice_s"] = *slice;
+    j["progressive_open_to_refined_s"] = since(t0);  // the file read included
     const fs::path progressive_png = shots / "render-bench-progressive.png";
     const fs::path one_shot_png = shots / "render-bench-one-shot.png";
     if (Status s = view.saveScreenshot(progressive_png, false); !s) return (std::cerr << s.message() << '\n', 1);
@@ -340,7 +354,11 @@ class Heartbeat {
     QObject::connect(&timer_, &QTimer::timeout, [this] {
       const qint64 now = clock_.nsecsElapsed();
       const double gap_ms = (now - last_ns_) / 1e6;
-      worst_ms_ = std::max(worst_ms_, gap_ms);
+      if (gap_ms > worst_ms_) {
+        worst_ms_ = gap_ms;
+        worst_end_ns_ = now;
+      }
+      if (gap_ms > kStallMs) stalls_.emplace_back((last_ns_ - start_ns_) / 1e9, (now - start_ns_) / 1e9);
       over_ += gap_ms > kStallMs;
       ++ticks_;
       last_ns_ = now;
@@ -349,25 +367,55 @@ class Heartbeat {
   }
   void start() {
     worst_ms_ = 0.0;
+    worst_end_ns_ = 0;
+    stalls_.clear();
     over_ = ticks_ = 0;
     last_ns_ = start_ns_ = clock_.nsecsElapsed();
+    if (auto* app = dynamic_cast<TimedApplication*>(QCoreApplication::instance())) app->startRecording(6);
     timer_.start();
   }
   nlohmann::ordered_json stop() {
     timer_.stop();
     const qint64 now = clock_.nsecsElapsed();
-    worst_ms_ = std::max(worst_ms_, (now - last_ns_) / 1e6);  // the stretch after the last tick counts too
-    return {{"wall_s", (now - start_ns_) / 1e9},
-            {"max_gui_stall_ms", worst_ms_},
-            {"stalls_over_50_ms", over_},
-            {"ticks", ticks_}};
+    if ((now - last_ns_) / 1e6 > worst_ms_) {  // the stretch after the last tick counts too
+      worst_ms_ = (now - last_ns_) / 1e6;
+      worst_end_ns_ = now;
+    }
+    nlohmann::ordered_json j = {{"wall_s", (now - start_ns_) / 1e9},
+                                {"max_gui_stall_ms", worst_ms_},
+                                {"max_gui_stall_ended_at_s", (worst_end_ns_ - start_ns_) / 1e9},
+                                {"stalls_over_50_ms", over_},
+                                {"ticks", ticks_}};
+    // What held the thread: the longest event deliveries (a stall may also be work outside any event).
+    if (auto* app = dynamic_cast<TimedApplication*>(QCoreApplication::instance())) {
+      // The longest stalls, each with the deliveries of 2 ms or more that ended within it.
+      std::sort(stalls_.begin(), stalls_.end(),
+                [](const auto& a, const auto& b) { return a.second - a.first > b.second - b.first; });
+      nlohmann::ordered_json stalls = nlohmann::ordered_json::array();
+      for (std::size_t k = 0; k < std::min<std::size_t>(5, stalls_.size()); ++k) {
+        nlohmann::ordered_json inside = nlohmann::ordered_json::array();
+        for (const TimedApplication::Slice& slice : app->deliveriesBetween(stalls_[k].first, stalls_[k].second))
+          inside.push_back(std::to_string(static_cast<int>(std::lround(slice.ms))) + " ms " + slice.receiver + " " +
+                           slice.event);
+        stalls.push_back({{"from_s", stalls_[k].first},
+                          {"ms", 1000.0 * (stalls_[k].second - stalls_[k].first)},
+                          {"deliveries", inside}});
+      }
+      j["longest_stalls"] = stalls;
+      nlohmann::ordered_json events = nlohmann::ordered_json::array();
+      for (const TimedApplication::Slice& slice : app->stopRecording())
+        events.push_back({{"ms", slice.ms}, {"receiver", slice.receiver}, {"event", slice.event}});
+      j["longest_events"] = events;
+    }
+    return j;
   }
   static constexpr double kStallMs = 50.0;
 
  private:
   QTimer timer_;
   QElapsedTimer clock_;
-  qint64 last_ns_ = 0, start_ns_ = 0;
+  qint64 last_ns_ = 0, start_ns_ = 0, worst_end_ns_ = 0;
+  std::vector<std::pair<double, double>> stalls_;  // over kStallMs: from, to (s since start)
   double worst_ms_ = 0.0;
   std::uint64_t over_ = 0, ticks_ = 0;
 };
@@ -398,8 +446,6 @@ int runGuiLatencyBench(const std::string& session, std::size_t points, double ro
   widgets::MainWindow window;
   window.resize(1280, 800);
   window.setOpenRecordingWhenRunEnds(false);
-  window.show();
-  QApplication::processEvents();
   Heartbeat heartbeat;
   nlohmann::ordered_json j;
   j["bench"] = "gui-latency";
@@ -409,6 +455,13 @@ int runGuiLatencyBench(const std::string& session, std::size_t points, double ro
   const auto fail = [&](const std::string& why) {
     if (failure.empty()) failure = why;
   };
+
+  // 0. The window appears and its 3D view compiles its shaders (not part of the target: nothing is open yet).
+  heartbeat.start();
+  window.show();
+  if (!spinUntil([&] { return window.sceneView()->warmedUp(); }, 30.0))
+    fail("the 3D view did not compile its shaders within 30 s");
+  phases["startup"] = heartbeat.stop();
 
   // 1. A large map opens and is drawn.
   const fs::path dir = fs::temp_directory_path() / ("tilam-latency-" + std::to_string(::getpid()));
@@ -505,7 +558,8 @@ int runGuiLatencyBench(const std::string& session, std::size_t points, double ro
   fs::remove_all(dir, ec);
   j["phases"] = phases;
   double worst = 0.0;
-  for (const auto& [name, phase] : phases.items()) worst = std::max(worst, phase["max_gui_stall_ms"].get<double>());
+  for (const auto& [name, phase] : phases.items())
+    if (name != "startup") worst = std::max(worst, phase["max_gui_stall_ms"].get<double>());
   j["max_gui_stall_ms"] = worst;
   j["target_met"] = worst <= Heartbeat::kStallMs;
   j["last_error"] = !failure.empty() ? failure : window.lastError().toStdString();

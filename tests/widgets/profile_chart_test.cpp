@@ -121,6 +121,33 @@ TEST_F(ProfileChartTest, SavingLeavesTheWidgetOnScreenAlone) {
   EXPECT_EQ(chart.profiles().size(), 1u);
 }
 
+// Oracle: the chart built anew. A live profile grows and is redrawn in place (its series take the new points),
+// one chart at a time: the picture is the one of a chart that was given the whole profile at once.
+TEST_F(ProfileChartTest, GrowingProfileRedrawnInPlaceLooksLikeOneDrawnAnew) {
+  const std::vector<TerrainProfileSample> all = climb();
+  const std::vector<TerrainProfileSample> half(all.begin(), all.begin() + 60);  // 6 m: the model covers it all
+  ProfileChart grown;
+  grown.setProfiles({ProfileSeries{"run", half, false, kMagenta}});
+  ASSERT_TRUE(grown.saveImage(outputDir() / "profile_chart_half.png", QSize(800, 600)));
+  grown.setProfiles({ProfileSeries{"run", all, false, kMagenta}}, ProfileChart::Charts::Pitch);
+  grown.setProfiles({ProfileSeries{"run", all, false, kMagenta}}, ProfileChart::Charts::Roll);
+  ProfileChart fresh;
+  fresh.setProfiles({ProfileSeries{"run", all, false, kMagenta}});
+  ASSERT_TRUE(grown.saveImage(outputDir() / "profile_chart_grown.png", QSize(800, 600)));
+  ASSERT_TRUE(fresh.saveImage(outputDir() / "profile_chart_fresh.png", QSize(800, 600)));
+  const QImage a = load(outputDir() / "profile_chart_grown.png"), b = load(outputDir() / "profile_chart_fresh.png");
+  const QImage h = load(outputDir() / "profile_chart_half.png");
+  ASSERT_EQ(a.size(), b.size());
+  int differ = 0, differ_half = 0;
+  for (int y = 0; y < a.height(); ++y)
+    for (int x = 0; x < a.width(); ++x) {
+      differ += a.pixel(x, y) != b.pixel(x, y);
+      differ_half += h.pixel(x, y) != b.pixel(x, y);
+    }
+  EXPECT_EQ(differ, 0) << "pixels unlike the chart drawn anew";
+  EXPECT_GT(differ_half, 1000) << "the half profile looks different: the comparison can fail";
+}
+
 TEST_F(ProfileChartTest, EmptyChartRenders) {
   ProfileChart chart;
   const fs::path png = outputDir() / "profile_chart_empty.png";

@@ -2,6 +2,7 @@
 
 #include "widgets_test_env.h"
 
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
@@ -14,6 +15,7 @@
 #include <QVTKOpenGLNativeWidget.h>
 #include <gtest/gtest.h>
 #include <QApplication>
+#include <QEventLoop>
 #include <QImage>
 #include <QSurfaceFormat>
 
@@ -279,6 +281,40 @@ TEST_F(SceneViewTest, OctreeLodLooksLikeEveryPointAndKeepsItsBudget) {
   std::cout << "differing pixels: rest budget " << rest_diff << ", 1 k budget " << coarse_diff << "\n";
   EXPECT_LT(rest_diff, 0.01);
   EXPECT_GT(coarse_diff, 0.01) << "the comparison tells a broken LOD";
+}
+
+// Oracle: a one-shot frame of the same nodes. The rest budget drawn progressively (frames of a few thousand
+// points, one per event-loop turn, each over the last one's colour and depth) is the same picture. Without the
+// depth test restored between frames, ground drawn later covered nearer posts: 1-2 % of the pixels differed.
+TEST_F(SceneViewTest, ProgressiveRefinementDrawsTheSameFrameAsOneShot) {
+  SceneView view;
+  view.setFixedSize(400, 300);
+  view.show();
+  SceneView::LodSettings lod;
+  lod.octree_threshold_points = 100'000;
+  lod.rest_budget_points = 400'000;
+  lod.refine_points_per_frame = 5'000;
+  view.setLodSettings(lod);
+  view.setCloud(randomField(600'000), ColorMode::Class);
+  ASSERT_TRUE(view.waitUntilBuilt(300.0));
+  bool refined = false;
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < std::chrono::seconds(120)) {
+    QApplication::processEvents(QEventLoop::AllEvents, 20);
+    refined = refined || view.refining();
+    if (refined && !view.refining()) break;
+  }
+  ASSERT_TRUE(refined) << "the rest budget was drawn progressively";
+  ASSERT_FALSE(view.refining()) << "the refinement ended within 120 s";
+  EXPECT_TRUE(view.warmedUp());
+  const fs::path dir = TILAM_TEST_OUTPUT_DIR;
+  ASSERT_TRUE(view.saveScreenshot(dir / "progressive.png", false));  // the frame as the refinement left it
+  ASSERT_TRUE(view.saveScreenshot(dir / "one-shot.png"));
+  const QImage progressive(QString::fromStdString((dir / "progressive.png").string()));
+  const QImage one_shot(QString::fromStdString((dir / "one-shot.png").string()));
+  const PixelCounts counts = countClassPixels(one_shot);
+  EXPECT_GT(counts.red, 200) << "posts in view: the picture can show occlusion errors";
+  EXPECT_LT(differingFraction(progressive, one_shot), 0.0005);
 }
 
 // setScene returns before the scene is built; a newer scene supersedes one still building, and only the newer

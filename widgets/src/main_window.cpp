@@ -337,7 +337,9 @@ void MainWindow::buildControllers() {
   connect(live_, &LiveController::scenesReady, this, [this](std::vector<Scene> scenes, bool first) {
     if (!live_mode_) return;
     showScenes(std::move(scenes), !first);
-    refreshLiveProfile();
+    // The plot in an event-loop turn of its own: with the view's update in the same turn the thread was held
+    // for both (an input event waits for the whole turn).
+    QTimer::singleShot(1, this, &MainWindow::refreshLiveProfile);
     emit viewShown();
   });
   connect(live_, &LiveController::logged, this, &MainWindow::log);
@@ -642,7 +644,9 @@ void MainWindow::refreshLiveProfile() {
   ProfileSeries series;
   series.name = tr("EKF (live)");
   series.samples = terrainProfile(*trajectory, nullptr, std::max(0.1, pathLength(*trajectory) / 300.0));
-  profile_->setProfiles({series});
+  // One chart per event-loop turn: both at once held the GUI thread for ~60 ms.
+  profile_->setProfiles({series}, ProfileChart::Charts::Pitch);
+  QTimer::singleShot(1, profile_, [chart = profile_, series] { chart->setProfiles({series}, ProfileChart::Charts::Roll); });
 }
 
 void MainWindow::refreshMergePanel() {

@@ -162,11 +162,20 @@ ProfileChart::~ProfileChart() = default;
 
 const std::vector<ProfileSeries>& ProfileChart::profiles() const { return impl_->profiles; }
 
-void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles) {
+void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Charts which) {
   impl_->profiles = profiles;
   QChart* charts[] = {impl_->pitch, impl_->roll};
-  for (QChart* chart : charts) chart->removeAllSeries();
 
+  // The lines of each chart: per profile its measured line, then one line per stretch the model covered
+  // (the first of those carries the legend entry).
+  struct Line {
+    QString name;
+    QColor color;
+    Qt::PenStyle style;
+    bool in_legend;
+    QVector<QPointF> points;
+  };
+  std::vector<Line> lines[2];
   Range x, y[2];
   for (std::size_t k = 0; k < profiles.size(); ++k) {
     const ProfileSeries& profile = profiles[k];
@@ -177,30 +186,53 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles) {
     for (int q = 0; q < 2; ++q) {
       const auto measured = [q](const TerrainProfileSample& s) { return q == 0 ? s.pitch_deg : s.roll_deg; };
       const auto model = [q](const TerrainProfileSample& s) { return q == 0 ? s.model_pitch_deg : s.model_roll_deg; };
-      QLineSeries* line = makeLine(profile.name, color, measured_style);
+      Line& line = lines[q].emplace_back(Line{profile.name, color, measured_style, true, {}});
+      line.points.reserve(static_cast<int>(profile.samples.size()));
       for (const TerrainProfileSample& s : profile.samples) {
-        line->append(s.distance_m, measured(s));
+        line.points.append(QPointF(s.distance_m, measured(s)));
         x.add(s.distance_m);
         y[q].add(measured(s));
       }
-      addSeries(charts[q], line, true);
-      // The prediction, one line per stretch the model covered; the first carries the legend entry.
-      QLineSeries* stretch = nullptr;
-      bool first_stretch = true;
+      bool in_stretch = false, first_stretch = true;
       for (const TerrainProfileSample& s : profile.samples) {
         const std::optional<double> value = model(s);
         if (!value) {
-          stretch = nullptr;
+          in_stretch = false;
           continue;
         }
-        if (!stretch) {
-          stretch = makeLine(model_name, color, model_style);
-          addSeries(charts[q], stretch, first_stretch);
+        if (!in_stretch) {
+          lines[q].push_back(Line{model_name, color, model_style, first_stretch, {}});
           first_stretch = false;
         }
-        stretch->append(s.distance_m, *value);
+        in_stretch = true;
+        lines[q].back().points.append(QPointF(s.distance_m, *value));
         y[q].add(*value);
       }
+    }
+  }
+
+  for (int q = 0; q < 2; ++q) {
+    if ((q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch)) continue;
+    // The same lines as shown (a live profile growing): new points in place. Taking the series down and
+    // making new ones rebuilt the legend and re-laid the chart (~30 ms a chart under software rendering).
+    const QList<QtCharts::QAbstractSeries*> shown = charts[q]->series();
+    bool same = shown.size() == static_cast<int>(lines[q].size());
+    for (int i = 0; same && i < shown.size(); ++i) {
+      const auto* series = qobject_cast<const QLineSeries*>(shown[i]);
+      const Line& line = lines[q][static_cast<std::size_t>(i)];
+      same = series && series->name() == line.name && series->pen().color() == line.color &&
+             series->pen().style() == line.style;
+    }
+    if (same) {
+      for (int i = 0; i < shown.size(); ++i)
+        static_cast<QLineSeries*>(shown[i])->replace(lines[q][static_cast<std::size_t>(i)].points);
+      continue;
+    }
+    charts[q]->removeAllSeries();
+    for (const Line& line : lines[q]) {
+      QLineSeries* series = makeLine(line.name, line.color, line.style);
+      series->replace(line.points);  // all at once: appending point by point updated the scene per point
+      addSeries(charts[q], series, line.in_legend);
     }
   }
 
@@ -208,6 +240,7 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles) {
   const double x_lo = x.empty() ? 0.0 : std::min(0.0, x.lo);
   const double x_hi = x.empty() ? 1.0 : std::max(x.hi, x_lo + 1e-3);
   for (int q = 0; q < 2; ++q) {
+    if ((q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch)) continue;
     setAxisRange(xAxis(charts[q]), x_lo, x_hi);
     fitY(yAxis(charts[q]), y[q]);
   }

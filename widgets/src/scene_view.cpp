@@ -11,6 +11,7 @@
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkInteractorStyleTrackballCamera.h>
+#include <vtkOpenGLState.h>
 #include <vtkLegendBoxActor.h>
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
@@ -20,6 +21,7 @@
 #include <vtkPoints.h>
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
+#include <vtkPropCollection.h>
 #include <vtkProperty.h>
 #include <vtkRenderWindowInteractor.h>
 #include <vtkRenderer.h>
@@ -289,6 +291,57 @@ Ptr<vtkPolyData> swatch() {
   return poly;
 }
 
+Ptr<vtkRenderer> sceneRenderer() {
+  auto renderer = Ptr<vtkRenderer>::New();
+  renderer->GradientBackgroundOn();
+  renderer->SetBackground(0.09, 0.10, 0.13);
+  renderer->SetBackground2(0.22, 0.25, 0.31);
+  return renderer;
+}
+
+// The actors of the scene's kinds of props (install and the shader warm-up make theirs here).
+Ptr<vtkActor> cloudActor(Ptr<vtkPolyData> poly, float point_size_px, double opacity) {
+  auto mapper = Ptr<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  auto actor = Ptr<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetPointSize(point_size_px);
+  actor->GetProperty()->SetOpacity(opacity);
+  actor->GetProperty()->LightingOff();
+  return actor;
+}
+
+Ptr<vtkActor> surfaceActor(Ptr<vtkPolyData> poly, Ptr<vtkLookupTable> table, double lo, double hi, double opacity) {
+  auto mapper = Ptr<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->SetLookupTable(table);
+  mapper->SetScalarRange(lo, hi);
+  mapper->SetScalarModeToUsePointData();
+  mapper->ScalarVisibilityOn();
+  auto actor = Ptr<vtkActor>::New();
+  actor->SetMapper(mapper);
+  actor->GetProperty()->SetOpacity(opacity);
+  actor->GetProperty()->SetAmbient(0.35);
+  actor->GetProperty()->SetDiffuse(0.75);
+  return actor;
+}
+
+Ptr<vtkActor> tubeActor(Ptr<vtkPolyData> lines, const Rgb& color, double radius_m) {
+  auto tubes = Ptr<vtkTubeFilter>::New();
+  tubes->SetInputData(lines);
+  tubes->SetRadius(radius_m);
+  tubes->SetNumberOfSides(8);
+  tubes->CappingOn();
+  auto mapper = Ptr<vtkPolyDataMapper>::New();
+  mapper->SetInputConnection(tubes->GetOutputPort());
+  mapper->ScalarVisibilityOff();
+  auto actor = Ptr<vtkActor>::New();
+  actor->SetMapper(mapper);
+  setColor(actor->GetProperty(), color);
+  actor->GetProperty()->SetAmbient(0.5);
+  return actor;
+}
+
 // Caption and colour-bar text in proportion to the view: 16 px at 800 px height, 10 px at least.
 int fontSize(int view_height_px, int size_at_800) {
   return std::max(10, static_cast<int>(std::lround(size_at_800 * view_height_px / 800.0)));
@@ -316,6 +369,7 @@ struct BuiltLayer {
 // Everything a scene set needs that is worth a thread: built from the scenes alone, shown by install().
 struct BuiltScenes {
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  Bounds camera_bounds;  // what the camera presets frame (sceneBounds for the camera: quantiles of the points)
   std::vector<std::vector<BuiltLayer>> layers;  // [scene][cloud layer]
   double build_s = 0.0;
 };
@@ -338,6 +392,7 @@ BuiltScenes buildScenes(const std::vector<Scene>& scenes, std::optional<ColorMod
   BuiltScenes out;
   // Whole metres: the shift is then exact in every format and readable in a debugger.
   out.shift = sceneBounds(scenes).center().array().round().matrix();
+  out.camera_bounds = sceneBounds(scenes, true);
   for (const Scene& scene : scenes) {
     std::vector<BuiltLayer>& layers = out.layers.emplace_back();
     for (const CloudLayer& layer : scene.clouds) {
@@ -377,6 +432,13 @@ BuiltScenes buildScenes(const std::vector<Scene>& scenes, std::optional<ColorMod
 
 }  // namespace
 
+// The GUI-thread time a progressive refinement frame aims at (its points follow the measured drawing rate).
+constexpr double kRefineFrame_s = 0.012;
+// The pieces of work the view spreads over the event loop (refinement frames, releases) wait this long for the
+// next: a 0 ms timer is a posted event, which Qt may deliver in the same pass as the repaint the last piece
+// asked for, with no input or timer handled in between.
+constexpr int kYield_ms = 1;
+
 struct SceneView::Impl {
   QVTKOpenGLNativeWidget* widget = nullptr;
   vtkNew<vtkGenericOpenGLRenderWindow> window;
@@ -384,6 +446,7 @@ struct SceneView::Impl {
   // The scenes set last (shared with their build job) and the scenes shown.
   std::shared_ptr<const std::vector<Scene>> scenes = std::make_shared<std::vector<Scene>>();
   Eigen::Vector3d shift = Eigen::Vector3d::Zero();
+  Bounds camera_bounds;  // of the scenes installed (built with them, off the GUI thread)
   ColorMode override_mode = ColorMode::Class;
   bool has_override_mode = false;
   float point_size_px = 0.0f;  // 0: each layer's own
@@ -396,15 +459,32 @@ struct SceneView::Impl {
     std::size_t viewport = 0;
     bool cloud = false;
     std::shared_ptr<const inspector::PointOctree> octree;  // null: `actors` is one actor, drawn whole
+    // Octree parts: one actor per node, made when the node is first chosen (null until then: a 10 M-point
+    // scene has ~1600 nodes, and making all their actors at once held the GUI thread for ~0.17 s).
     std::vector<Ptr<vtkActor>> actors;
+    std::vector<Ptr<vtkPolyData>> polys;  // cloud parts: each node's points (or the whole cloud's)
+    float point_size_px = 2.0f;
+    double opacity = 1.0;
+    static Part whole(std::size_t viewport, Ptr<vtkActor> actor) {  // a part that is not a cloud: one actor
+      Part part;
+      part.viewport = viewport;
+      part.actors.push_back(std::move(actor));
+      return part;
+    }
   };
   struct LayerActors {
     std::vector<Part> parts;
   };
   std::map<std::string, LayerActors> layers;
-  // The actors of replaced scenes, released a batch per event-loop turn: a 10 M-point scene has ~1600 node
-  // actors, and releasing them (their arrays and GL buffers) at once held the GUI thread for ~0.5 s.
-  std::vector<Ptr<vtkActor>> retired;
+  // The renderers of replaced scenes, no longer drawn, their props removed and released a batch per event-loop
+  // turn: a 10 M-point scene has hundreds of node actors, and releasing their GL buffers at once (which
+  // RemoveRenderer does) held the GUI thread for ~0.1-0.5 s.
+  struct RetiredRenderer {
+    Ptr<vtkRenderer> renderer;
+    std::vector<Ptr<vtkProp>> props;  // in the renderer's order: each removal finds its prop first
+    std::size_t next = 0;
+  };
+  std::vector<RetiredRenderer> retired;
   bool releasing = false;
   std::map<std::string, bool> visible;  // per layer name of the scenes set last
   std::size_t drawn_points = 0;
@@ -412,6 +492,8 @@ struct SceneView::Impl {
   std::vector<Ptr<vtkProp>> overlays;        // legends, colour bars, captions
   std::uint64_t selection = 0;               // counts node choices: a refinement stops when it is not its own
   bool refining = false;
+  bool warmed_up = false;  // the shaders compiled (warmUp, or a scene's first frame)
+  int warm_up_tries = 0;
   bool first_frame = false;  // a new scene's first frame: with refinement on, only one frame's points
 
   std::uint64_t generation = 0;  // of the scenes set last
@@ -426,6 +508,17 @@ struct SceneView::Impl {
   Ptr<vtkActor> measure_actor;
   int press_x = 0, press_y = 0;
   double build_s = 0.0, first_frame_s = 0.0;
+
+  // The actor of node `id` of an octree part, made (and added to its viewport's renderer) on first use.
+  vtkActor* nodeActor(Part& part, std::size_t id) {
+    Ptr<vtkActor>& actor = part.actors[id];
+    if (!actor) {
+      actor = cloudActor(part.polys[id], point_size_px > 0.0f ? point_size_px : part.point_size_px, part.opacity);
+      actor->SetVisibility(false);
+      renderers[part.viewport]->AddActor(actor);
+    }
+    return actor;
+  }
 
   // Joins the threads whose jobs are done (never blocks for long: a superseded job stops at its next check).
   void reap(bool all) {
@@ -498,6 +591,72 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent), impl_(std::make_unique<
   });
 }
 
+void SceneView::showEvent(QShowEvent* event) {
+  QWidget::showEvent(event);
+  if (!impl_->warmed_up) QTimer::singleShot(0, this, &SceneView::warmUp);
+}
+
+void SceneView::warmUp() {
+  Impl& d = *impl_;
+  if (d.warmed_up) return;
+  if (!d.renderers.empty()) {  // a scene came first and compiled them
+    d.warmed_up = true;
+    return;
+  }
+  if (!d.window->GetReadyForRendering()) {  // the widget's GL context is made at its first paint
+    if (++d.warm_up_tries < 250) QTimer::singleShot(20, this, &SceneView::warmUp);
+    return;
+  }
+  d.warmed_up = true;
+  // A small scene of every kind of layer, shown through the same path as any scene but in a frame that is not
+  // shown: Mesa compiles the shaders of each kind of prop, and FreeType loads its fonts, at their first frame
+  // (0.1-0.25 s under the software renderer), which would otherwise stall the first scene.
+  auto warm = std::make_shared<std::vector<Scene>>(1);
+  Scene& scene = warm->front();
+  scene.title = "The quick brown fox: 0123456789";
+  scene.notes = {"(scan) points, m: -.,%"};
+  CloudLayer cloud;  // a grid of 50 k points: a frame of a few points leaves part of the first real frame's cost
+  cloud.name = "cloud";
+  cloud.legend = "ground";
+  for (int i = 0; i < 50'000; ++i) cloud.cloud.points.emplace_back((i % 250) / 250.0, (i / 250) / 200.0, 0.0);
+  cloud.color_mode = ColorMode::Height;
+  scene.clouds.push_back(std::move(cloud));
+  const std::vector<Eigen::Vector3d> corners = {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(1, 0, 0),
+                                                Eigen::Vector3d(0, 1, 0)};
+  PolylineLayer line;
+  line.name = "line";
+  line.legend = "path";
+  line.points = corners;
+  scene.polylines.push_back(line);
+  MarkerLayer marker;
+  marker.name = "marker";
+  marker.legend = "robot";
+  marker.points = {corners.front()};
+  scene.markers.push_back(marker);
+  SurfaceLayer surface;
+  surface.name = "surface";
+  surface.legend = "terrain";
+  surface.vertices = corners;
+  surface.triangles = {{0, 1, 2}};
+  surface.values = {0.0, 0.5, 1.0};
+  surface.value_title = "slope (deg)";
+  scene.surfaces.push_back(surface);
+  std::atomic<bool> cancel{false};
+  BuiltScenes built = buildScenes(*warm, std::nullopt, d.lod.octree_threshold_points, cancel);
+  std::shared_ptr<const std::vector<Scene>> scenes = std::move(warm);
+  std::swap(d.scenes, scenes);
+  const SceneView::Timings timings{d.build_s, d.first_frame_s};
+  d.window->SetSwapBuffers(false);
+  showBuilt(std::move(built), false, 0);
+  d.window->SetSwapBuffers(true);
+  retireShown();
+  std::swap(d.scenes, scenes);
+  d.build_s = timings.build_s;
+  d.first_frame_s = timings.first_frame_s;
+}
+
+bool SceneView::warmedUp() const { return impl_->warmed_up; }
+
 SceneView::~SceneView() {
   for (auto& entry : impl_->threads) entry.second->cancel = true;
   impl_->reap(true);
@@ -554,7 +713,8 @@ void SceneView::setPointSize(float size_px) {
   for (auto& [name, layer] : impl_->layers)
     for (auto& part : layer.parts)
       if (part.cloud)
-        for (auto& actor : part.actors) actor->GetProperty()->SetPointSize(size_px);
+        for (auto& actor : part.actors)
+          if (actor) actor->GetProperty()->SetPointSize(size_px);
   if (!building()) impl_->window->Render();
 }
 
@@ -595,6 +755,7 @@ void SceneView::selectNodes() {
   ++d.selection;
   if (d.refining) {
     d.refining = false;
+    d.window->SetSwapBuffers(true);
     for (auto& renderer : d.renderers) {
       renderer->SetErase(true);
       renderer->SetPreserveDepthBuffer(false);
@@ -621,7 +782,8 @@ void SceneView::selectNodes() {
                 vtkPolyData::SafeDownCast(actor->GetMapper()->GetInput())->GetNumberOfPoints());
         continue;
       }
-      for (auto& actor : part.actors) actor->SetVisibility(false);
+      for (auto& actor : part.actors)
+        if (actor) actor->SetVisibility(false);
       if (!on) continue;
       vtkRenderer* renderer = d.renderers[part.viewport];
       vtkCamera* camera = renderer->GetActiveCamera();
@@ -645,7 +807,7 @@ void SceneView::selectNodes() {
             Eigen::Vector4d(n.x(), n.y(), n.z(), planes[4 * k + 3] - n.dot(d.shift));
       }
       for (const int id : inspector::selectOctreeNodes(*part.octree, cam, settings)) {
-        part.actors[static_cast<std::size_t>(id)]->SetVisibility(true);
+        d.nodeActor(part, static_cast<std::size_t>(id))->SetVisibility(true);
         d.order.emplace_back(&part, id);
         d.drawn_points += part.octree->nodes()[static_cast<std::size_t>(id)].indices.size();
       }
@@ -706,18 +868,28 @@ bool SceneView::waitUntilBuilt(double timeout_s) {
 
 void SceneView::releaseRetired() {
   Impl& d = *impl_;
-  if (d.releasing) return;
+  if (d.releasing || d.retired.empty()) return;
   d.releasing = true;
-  QTimer::singleShot(0, this, [this] {
+  QTimer::singleShot(kYield_ms, this, [this] {
     Impl& d = *impl_;
     d.releasing = false;
+    d.window->MakeCurrent();  // the GL buffers belong to the widget's context
     // About 100 k points a batch (a node holds ~6 k on average): a few milliseconds each.
     std::size_t points = 0;
     while (!d.retired.empty() && points < 100'000) {
-      vtkMapper* mapper = d.retired.back()->GetMapper();
-      vtkDataSet* data = mapper ? mapper->GetInput() : nullptr;
-      points += data ? static_cast<std::size_t>(data->GetNumberOfPoints()) : 1000;
-      d.retired.pop_back();
+      Impl::RetiredRenderer& r = d.retired.front();
+      if (r.next == r.props.size()) {
+        d.window->RemoveRenderer(r.renderer);  // empty now: nothing left to release at once
+        d.retired.erase(d.retired.begin());
+        continue;
+      }
+      Ptr<vtkProp> prop = std::move(r.props[r.next++]);
+      if (auto* actor = vtkActor::SafeDownCast(prop)) {
+        vtkDataSet* data = actor->GetMapper() ? actor->GetMapper()->GetInput() : nullptr;
+        points += data ? static_cast<std::size_t>(data->GetNumberOfPoints()) : 1000;
+      }
+      r.renderer->RemoveViewProp(prop);
+      prop->ReleaseGraphicsResources(d.window);
     }
     if (!d.retired.empty()) releaseRetired();
   });
@@ -735,20 +907,50 @@ void SceneView::install(std::uint64_t generation) {
   d.reap(false);
   if (!built) return;
   d.shown = generation;
-  vtkNew<vtkCamera> saved;
   const bool keep_camera = d.keep_camera && !d.renderers.empty();
-  if (keep_camera) saved->DeepCopy(d.renderers.front()->GetActiveCamera());
   d.keep_camera = false;
+  showBuilt(std::move(*built), keep_camera, generation);
+}
+
+void SceneView::retireShown() {
+  Impl& d = *impl_;
+  // The shown renderers stop drawing and are taken down over the next event-loop turns (releaseRetired).
   for (auto& renderer : d.renderers) {
-    d.window->RemoveRenderer(renderer);
-    renderer->RemoveAllViewProps();  // the actors live on in `layers` until they are retired
+    renderer->DrawOff();
+    renderer->InteractiveOff();
+    Impl::RetiredRenderer retired;
+    retired.renderer = renderer;
+    vtkPropCollection* props = renderer->GetViewProps();
+    vtkCollectionSimpleIterator it;
+    props->InitTraversal(it);
+    while (vtkProp* prop = props->GetNextProp(it)) retired.props.emplace_back(prop);
+    d.retired.push_back(std::move(retired));
   }
   d.renderers.clear();
+  // The retired renderers hold the actors; the rest of the old layers (the nodes' point arrays, ~300 MB for
+  // 10 M points, and the octrees) is freed on a worker thread: freeing it here held the GUI thread ~150 ms.
   for (auto& entry : d.layers)
-    for (Impl::Part& part : entry.second.parts)
-      for (Ptr<vtkActor>& actor : part.actors) d.retired.push_back(std::move(actor));
+    for (Impl::Part& part : entry.second.parts) part.actors.clear();
+  if (!d.layers.empty()) {
+    auto old = std::make_shared<decltype(d.layers)>(std::move(d.layers));
+    auto job = std::make_shared<BuildJob>();
+    d.threads.emplace_back(std::thread([job, old = std::move(old)]() mutable {
+                             old.reset();
+                             std::lock_guard<std::mutex> lock(job->mutex);
+                             job->done = true;
+                           }),
+                           job);
+  }
   d.layers.clear();
   releaseRetired();
+}
+
+void SceneView::showBuilt(BuiltScenes built_scenes, bool keep_camera, std::uint64_t generation) {
+  Impl& d = *impl_;
+  const BuiltScenes* built = &built_scenes;
+  vtkNew<vtkCamera> saved;
+  if (keep_camera) saved->DeepCopy(d.renderers.front()->GetActiveCamera());
+  retireShown();
   d.order.clear();
   d.overlays.clear();
   d.refining = false;
@@ -757,6 +959,7 @@ void SceneView::install(std::uint64_t generation) {
   // A kept camera stays put in the world: the new scene's shift may differ (a live map grows).
   const Eigen::Vector3d shift_change = d.shift - built->shift;
   d.shift = built->shift;
+  d.camera_bounds = built->camera_bounds;
   const std::vector<Scene>& scenes = *d.scenes;
 
   const std::size_t n = scenes.size();
@@ -764,11 +967,8 @@ void SceneView::install(std::uint64_t generation) {
   const int view_height = std::max(1, view_size[1]);
   for (std::size_t v = 0; v < n; ++v) {
     const Scene& scene = scenes[v];
-    auto renderer = Ptr<vtkRenderer>::New();
+    auto renderer = sceneRenderer();
     renderer->SetViewport(static_cast<double>(v) / n, 0.0, static_cast<double>(v + 1) / n, 1.0);
-    renderer->GradientBackgroundOn();
-    renderer->SetBackground(0.09, 0.10, 0.13);
-    renderer->SetBackground2(0.22, 0.25, 0.31);
     if (v > 0) renderer->SetActiveCamera(d.renderers.front()->GetActiveCamera());
     d.window->AddRenderer(renderer);
     d.renderers.push_back(renderer);
@@ -786,17 +986,11 @@ void SceneView::install(std::uint64_t generation) {
       part.viewport = v;
       part.cloud = true;
       part.octree = data.octree;
-      for (const auto& poly : data.polys) {
-        auto mapper = Ptr<vtkPolyDataMapper>::New();
-        mapper->SetInputData(poly);
-        auto actor = Ptr<vtkActor>::New();
-        actor->SetMapper(mapper);
-        actor->GetProperty()->SetPointSize(d.point_size_px > 0.0f ? d.point_size_px : layer.point_size_px);
-        actor->GetProperty()->SetOpacity(layer.opacity);
-        actor->GetProperty()->LightingOff();
-        renderer->AddActor(actor);
-        part.actors.push_back(actor);
-      }
+      part.point_size_px = layer.point_size_px;
+      part.opacity = layer.opacity;
+      part.polys = data.polys;
+      part.actors.resize(data.polys.size());
+      if (!part.octree) d.nodeActor(part, 0)->SetVisibility(true);
       d.layers[layer.name].parts.push_back(std::move(part));
       if (!layer.legend.empty()) {
         if (data.mode_used == ColorMode::Class) {
@@ -817,20 +1011,11 @@ void SceneView::install(std::uint64_t generation) {
       }
     }
     for (const SurfaceLayer& layer : scene.surfaces) {
-      auto mapper = Ptr<vtkPolyDataMapper>::New();
-      mapper->SetInputData(surfacePolyData(layer, d.shift));
       const auto table = rampTable(layer.value_min, layer.value_max, false);
-      mapper->SetLookupTable(table);
-      mapper->SetScalarRange(layer.value_min, layer.value_max);
-      mapper->SetScalarModeToUsePointData();
-      mapper->ScalarVisibilityOn();
-      auto actor = Ptr<vtkActor>::New();
-      actor->SetMapper(mapper);
-      actor->GetProperty()->SetOpacity(layer.opacity);
-      actor->GetProperty()->SetAmbient(0.35);
-      actor->GetProperty()->SetDiffuse(0.75);
+      auto actor =
+          surfaceActor(surfacePolyData(layer, d.shift), table, layer.value_min, layer.value_max, layer.opacity);
       renderer->AddActor(actor);
-      d.layers[layer.name].parts.push_back({v, false, nullptr, {actor}});
+      d.layers[layer.name].parts.push_back(Impl::Part::whole(v, actor));
       if (!layer.legend.empty()) legend_entries.emplace_back(layer.legend, palette::ramp(0.5));
       if (scene.show_color_bar) {
         bar = Ptr<vtkScalarBarActor>::New();
@@ -839,20 +1024,9 @@ void SceneView::install(std::uint64_t generation) {
       }
     }
     const auto add_lines = [&](const std::string& name, Ptr<vtkPolyData> lines, const Rgb& color, double radius_m) {
-      auto tubes = Ptr<vtkTubeFilter>::New();
-      tubes->SetInputData(lines);
-      tubes->SetRadius(radius_m);
-      tubes->SetNumberOfSides(8);
-      tubes->CappingOn();
-      auto mapper = Ptr<vtkPolyDataMapper>::New();
-      mapper->SetInputConnection(tubes->GetOutputPort());
-      mapper->ScalarVisibilityOff();
-      auto actor = Ptr<vtkActor>::New();
-      actor->SetMapper(mapper);
-      setColor(actor->GetProperty(), color);
-      actor->GetProperty()->SetAmbient(0.5);
+      auto actor = tubeActor(std::move(lines), color, radius_m);
       renderer->AddActor(actor);
-      d.layers[name].parts.push_back({v, false, nullptr, {actor}});
+      d.layers[name].parts.push_back(Impl::Part::whole(v, actor));
     };
     for (const PolylineLayer& layer : scene.polylines) {
       add_lines(layer.name, polylinePolyData(layer.points, layer.dashed, d.shift), layer.color, layer.radius_m);
@@ -925,6 +1099,10 @@ void SceneView::install(std::uint64_t generation) {
   d.build_s = built->build_s;
   const auto render_start = std::chrono::steady_clock::now();
   d.first_frame = true;
+  // A refined scene draws its overlays (legend, colour bar, caption: text the first frame rasterizes) with
+  // its last refinement frame: the first frame stays short.
+  if (any_octree && d.lod.refine_points_per_frame > 0)
+    for (auto& prop : d.overlays) prop->SetVisibility(false);
   if (keep_camera) {
     vtkCamera* camera = d.renderers.front()->GetActiveCamera();
     camera->DeepCopy(saved);
@@ -944,8 +1122,8 @@ void SceneView::install(std::uint64_t generation) {
   d.window->WaitForCompletion();
   d.first_frame = false;
   d.first_frame_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - render_start).count();
-  if (any_octree) {
-    QTimer::singleShot(0, this, [this, generation] {
+  if (any_octree && generation > 0) {
+    QTimer::singleShot(kYield_ms, this, [this, generation] {
       if (impl_->lod_on && impl_->shown == generation) refine();
     });
   }
@@ -955,67 +1133,99 @@ void SceneView::refine() {
   Impl& d = *impl_;
   d.lod_on = false;
   selectNodes();
-  const std::size_t per_frame = d.lod.refine_points_per_frame;
+  const std::size_t first = d.lod.refine_points_per_frame;
   bool translucent = false;
   for (auto& [name, layer] : d.layers)
     for (auto& part : layer.parts)
-      for (auto& actor : part.actors) translucent = translucent || actor->GetProperty()->GetOpacity() < 1.0;
+      for (auto& actor : part.actors) translucent = translucent || (actor && actor->GetProperty()->GetOpacity() < 1.0);
   // Translucent props need their draw order (depth peeling): those scenes are drawn in one frame.
-  if (per_frame == 0 || d.drawn_points <= per_frame || translucent) {
+  if (first == 0 || d.drawn_points <= first || translucent) {
     d.window->Render();
     return;
   }
-  // Frames of about `per_frame` points each, coarse nodes first. The first frame clears and draws the
-  // scene's other props with the first nodes; each next one draws only its nodes over the last frame's colour
-  // and depth (no clear); a last one draws the overlays, which a one-shot frame draws after the geometry.
-  auto frames = std::make_shared<std::vector<std::vector<vtkActor*>>>(1);
-  std::size_t points = 0;
-  for (const auto& [part, id] : d.order) {
-    const std::size_t n = part->octree->nodes()[static_cast<std::size_t>(id)].indices.size();
-    if (points + n > per_frame && !frames->back().empty()) {
-      frames->emplace_back();
-      points = 0;
+  // Frames of the chosen nodes, coarse first. The first frame clears and draws the scene's other props with
+  // the first `first` points; each next one draws only its nodes over the last frame's colour and depth (no
+  // clear), as many points as the last frames drew in about kRefineFrame_s; a last one draws the overlays,
+  // which a one-shot frame draws after the geometry.
+  struct Progress {
+    std::vector<std::pair<Impl::Part*, int>> order;
+    std::size_t next = 0;           // the first node of `order` not drawn yet
+    std::vector<vtkActor*> shown;   // the nodes of the last frame
+    double points_per_s = 0.0;      // measured on the frames so far
+  };
+  auto progress = std::make_shared<Progress>();
+  progress->order = d.order;
+  const auto take = [](Progress& p, std::size_t budget) {
+    std::size_t points = 0;
+    while (p.next < p.order.size() && (points == 0 || points < budget)) {
+      auto [part, id] = p.order[p.next++];
+      points += part->octree->nodes()[static_cast<std::size_t>(id)].indices.size();
+      p.shown.push_back(part->actors[static_cast<std::size_t>(id)]);
     }
-    frames->back().push_back(part->actors[static_cast<std::size_t>(id)]);
-    points += n;
-  }
+    return points;
+  };
   for (const auto& [part, id] : d.order) part->actors[static_cast<std::size_t>(id)]->SetVisibility(false);
-  for (vtkActor* actor : frames->front()) actor->SetVisibility(true);
+  const std::size_t first_points = take(*progress, first);
+  for (vtkActor* actor : progress->shown) actor->SetVisibility(true);
   for (auto& prop : d.overlays) prop->SetVisibility(false);
   d.refining = true;
   d.window->Render();
   const std::uint64_t selection = d.selection;
-  // Step k > 0 draws frame k; step frames->size() draws the overlays and restores the one-shot state.
-  auto step = std::make_shared<std::function<void(std::size_t)>>();
-  *step = [this, frames, selection, weak = std::weak_ptr<std::function<void(std::size_t)>>(step)](std::size_t k) {
+  auto step = std::make_shared<std::function<void(bool)>>();
+  *step = [this, progress, take, first_points, selection,
+           weak = std::weak_ptr<std::function<void(bool)>>(step)](bool second) {
     Impl& v = *impl_;
     if (v.selection != selection || !v.refining) return;  // superseded by a new choice (camera, scene)
-    if (k == 1) {
+    Progress& p = *progress;
+    if (second) {
       for (auto& [name, layer] : v.layers)
         for (auto& part : layer.parts)
-          for (auto& actor : part.actors) actor->SetVisibility(false);
+          for (auto& actor : part.actors)
+            if (actor) actor->SetVisibility(false);
       if (v.measure_actor) v.measure_actor->SetVisibility(false);
       for (auto& renderer : v.renderers) {
         renderer->SetErase(false);
         renderer->SetPreserveDepthBuffer(true);
       }
     } else {
-      for (vtkActor* actor : (*frames)[k - 1]) actor->SetVisibility(false);
+      for (vtkActor* actor : p.shown) actor->SetVisibility(false);
     }
-    if (k < frames->size()) {
-      for (vtkActor* actor : (*frames)[k]) actor->SetVisibility(true);
+    p.shown.clear();
+    const bool last = p.next == p.order.size();
+    std::size_t points = 0;
+    if (!last) {
+      const double rate = p.points_per_s > 0.0 ? p.points_per_s : static_cast<double>(first_points) / kRefineFrame_s;
+      points = take(p, static_cast<std::size_t>(std::clamp(rate * kRefineFrame_s, 5'000.0, 5'000'000.0)));
+      for (vtkActor* actor : p.shown) actor->SetVisibility(true);
     } else {
       for (auto& prop : v.overlays) prop->SetVisibility(true);
     }
+    // Between two frames the GL context's depth test is found off while VTK's state cache still says on (a
+    // cleared frame turns it on again; a frame drawn over the last one does not): without this, the points of
+    // this frame covered nearer ones of the earlier frames. Record the true state, then ask for the test.
+    v.window->MakeCurrent();
+    v.window->GetState()->Reset();
+    v.window->GetState()->vtkglEnable(GL_DEPTH_TEST);
+    v.window->GetState()->vtkglDepthMask(GL_TRUE);
+    // Only the last frame is shown: the frames before it build the picture in VTK's render buffer, and
+    // showing each (two full-window copies and the window's composition) doubled their cost.
+    v.window->SetSwapBuffers(last);
+    const auto start = std::chrono::steady_clock::now();
     v.window->Render();
-    if (k < frames->size()) {
-      if (auto next = weak.lock()) QTimer::singleShot(0, this, [next, k] { (*next)(k + 1); });
+    v.window->WaitForCompletion();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!last) {
+      // The rate for the next frame: the smoothed one, or this frame's when lower (a frame's cost grows faster
+      // than its points under Mesa's software renderer: aiming low keeps every frame short).
+      const double rate = static_cast<double>(points) / std::max(seconds, 1e-4);
+      p.points_per_s = p.points_per_s > 0.0 ? std::min(rate, 0.5 * (p.points_per_s + rate)) : rate;
+      if (auto next = weak.lock()) QTimer::singleShot(kYield_ms, this, [next] { (*next)(false); });
       return;
     }
     // Back to the state of a one-shot frame of the same nodes: the next render draws the same image.
     selectNodes();
   };
-  QTimer::singleShot(0, this, [step] { (*step)(1); });
+  QTimer::singleShot(kYield_ms, this, [step] { (*step)(true); });
 }
 
 bool SceneView::refining() const { return impl_->refining; }
@@ -1025,7 +1235,7 @@ void SceneView::setCameraPreset(CameraPreset preset) {
   if (impl_->renderers.empty() || building()) return;  // install() applies it
   vtkRenderer* renderer = impl_->renderers.front();
   vtkCamera* camera = renderer->GetActiveCamera();
-  const Bounds bounds = sceneBounds(*impl_->scenes, true);
+  const Bounds& bounds = impl_->camera_bounds;
   const Eigen::Vector3d center = bounds.center() - impl_->shift;
   const std::vector<Eigen::Vector3d>& path = impl_->scenes->front().path;
   // Heading of the path's start (ThreeQuarter) and end (FollowPath), in the x-y plane.

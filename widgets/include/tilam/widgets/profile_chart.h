@@ -37,8 +37,11 @@ class ProfileChart : public QWidget {
   explicit ProfileChart(QWidget* parent = nullptr);
   ~ProfileChart() override;
 
-  /// Shows `profiles` in place of what was shown; axis ranges fit the data of all of them.
-  void setProfiles(const std::vector<ProfileSeries>& profiles);
+  enum class Charts { Both, Pitch, Roll };
+  /// Shows `profiles` in place of what was shown, in both charts or one (a live view updates one per event-loop
+  /// turn: each takes ~20-30 ms under software rendering); axis ranges fit the data of all of them. Lines
+  /// like those shown (a growing live profile) take the new points in place.
+  void setProfiles(const std::vector<ProfileSeries>& profiles, Charts which = Charts::Both);
   const std::vector<ProfileSeries>& profiles() const;
 
   /// Renders the chart at `size` (pixels; independent of the widget's own size, which is left alone) and writes it

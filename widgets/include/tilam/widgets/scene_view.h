@@ -50,22 +50,26 @@ class SceneView : public QWidget {
   void setCameraPreset(inspector::CameraPreset preset);
 
   /// The level of detail: a cloud layer above `octree_threshold_points` is drawn from an octree
-  /// (point_octree.h), its nodes chosen per camera under a point budget; smaller layers are drawn whole.
+  /// (point_octree.h), its nodes chosen per camera under a point budget and drawn progressively; smaller
+  /// layers are drawn whole, in one frame (a first frame of 200 k points drawn whole took 0.27 s under Mesa's
+  /// software renderer, 50 k points about 15-50 ms).
   struct LodSettings {
-    std::size_t octree_threshold_points = 2'000'000;
+    std::size_t octree_threshold_points = 50'000;
     /// Points drawn at rest: 10 M-point maps draw in about 0.8 s under Mesa's software renderer and look as
     /// the full cloud at 1280x800 (README, `--bench render`).
     std::size_t rest_budget_points = 2'500'000;
-    /// Points drawn while the camera moves, and for the first frame of a new scene (about 0.1 s a frame).
+    /// Points drawn while the camera moves (about 0.1 s a frame under Mesa's software renderer).
     std::size_t moving_budget_points = 400'000;
     /// Nodes are refined while their point spacing projects to at least this many pixels; 0 with an
     /// unlimited rest budget draws every point.
     double min_spacing_px = 0.7;
-    /// When not 0: when the camera stops (and after a new scene's first frame) the rest budget is drawn over
-    /// several event-loop turns of about this many points each, without clearing in between. Off by default:
-    /// QVTKOpenGLNativeWidget keeps the colour but not the depth between frames, so points drawn later cover
-    /// nearer ones drawn earlier (1-2 % of the pixels differ from a one-shot frame; README).
-    std::size_t refine_points_per_frame = 0;
+    /// When not 0: when the camera stops (and after a new scene's first frame, which draws this many points)
+    /// the rest budget is drawn progressively, coarse nodes first: a first frame of this many points, then
+    /// frames of as many points as the measured drawing rate allows in about 12 ms, one per event-loop turn,
+    /// each over the last one's colour and depth. The GUI thread is never held for a whole rest frame (0.4 s for
+    /// 2.5 M points under Mesa's software renderer), and the picture is the same as a one-shot frame's (README,
+    /// `--bench render`). 0: one frame.
+    std::size_t refine_points_per_frame = 25'000;
     [[nodiscard]] Status validate() const;  ///< names the bad field
   };
   /// Takes effect with the next scene (the threshold) and the next frame (budgets). Throws
@@ -87,6 +91,10 @@ class SceneView : public QWidget {
   bool waitUntilBuilt(double timeout_s);
   /// Whether the rest budget is being drawn progressively (over the next event-loop turns).
   bool refining() const;
+  /// Whether the GL shaders of the scenes' props are compiled: when first shown, the view draws one prop of
+  /// each kind in a frame it does not show (Mesa's software renderer takes 0.15-0.25 s to compile them, which
+  /// would otherwise stall the first scene's first frame).
+  bool warmedUp() const;
 
   /// The world point (double precision) of the cloud point nearest to widget pixel (x, y), top-left origin;
   /// empty when no point is within a few pixels.
@@ -122,8 +130,15 @@ class SceneView : public QWidget {
   void distanceMeasured(double distance_m);
 
  private:
+  void showEvent(QShowEvent* event) override;
+  void warmUp();
   void startBuild(bool keep_camera);
   void install(std::uint64_t generation);
+  /// Shows built scenes (of `scenes()`) in place of the shown ones; `generation` 0: not a scene set (no
+  /// refinement follows).
+  void showBuilt(struct BuiltScenes built, bool keep_camera, std::uint64_t generation);
+  /// Takes the shown scene down (its renderers stop drawing; releaseRetired frees them).
+  void retireShown();
   /// Releases the replaced scenes' actors a batch per event-loop turn.
   void releaseRetired();
   void selectNodes();
