@@ -646,7 +646,8 @@ void MainWindow::refreshLiveProfile() {
   series.samples = terrainProfile(*trajectory, nullptr, std::max(0.1, pathLength(*trajectory) / 300.0));
   // One chart per event-loop turn: both at once held the GUI thread for ~60 ms.
   profile_->setProfiles({series}, ProfileChart::Charts::Pitch);
-  QTimer::singleShot(1, profile_, [chart = profile_, series] { chart->setProfiles({series}, ProfileChart::Charts::Roll); });
+  QTimer::singleShot(1, profile_,
+                     [chart = profile_, series] { chart->setProfiles({series}, ProfileChart::Charts::Roll); });
 }
 
 void MainWindow::refreshMergePanel() {

@@ -11,10 +11,10 @@
 #include <vtkGenericOpenGLRenderWindow.h>
 #include <vtkIdTypeArray.h>
 #include <vtkInteractorStyleTrackballCamera.h>
-#include <vtkOpenGLState.h>
 #include <vtkLegendBoxActor.h>
 #include <vtkLookupTable.h>
 #include <vtkNew.h>
+#include <vtkOpenGLState.h>
 #include <vtkPNGWriter.h>
 #include <vtkPointData.h>
 #include <vtkPointPicker.h>
@@ -1149,9 +1149,9 @@ void SceneView::refine() {
   // which a one-shot frame draws after the geometry.
   struct Progress {
     std::vector<std::pair<Impl::Part*, int>> order;
-    std::size_t next = 0;           // the first node of `order` not drawn yet
-    std::vector<vtkActor*> shown;   // the nodes of the last frame
-    double points_per_s = 0.0;      // measured on the frames so far
+    std::size_t next = 0;          // the first node of `order` not drawn yet
+    std::vector<vtkActor*> shown;  // the nodes of the last frame
+    double points_per_s = 0.0;     // measured on the frames so far
   };
   auto progress = std::make_shared<Progress>();
   progress->order = d.order;
