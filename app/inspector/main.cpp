@@ -77,7 +77,8 @@ int renderView(const Options& o, ViewRequest request, const PipelineSettings& ba
 // Writes the window as PNG once its view is built (atomically).
 int writeWindowPng(MainWindow& window, const std::string& png, const std::string& what) {
   while (window.sceneBuilder()->busy()) QApplication::processEvents(QEventLoop::WaitForMoreEvents);
-  if (!window.sceneView()->waitUntilBuilt(120.0)) return fail(png + ": the view was not built within 120 s");
+  // Built, and its rest frame drawn: a large cloud's first frame shows its coarsest points only.
+  if (!window.sceneView()->waitUntilDrawn(120.0)) return fail(png + ": the view was not drawn within 120 s");
   QApplication::processEvents();
   // Encoded in memory, then written atomically: a failure leaves no partial file and an existing one intact.
   QByteArray bytes;

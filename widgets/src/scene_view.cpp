@@ -33,6 +33,7 @@
 #include <vtkUnsignedCharArray.h>
 #include <vtkWindowToImageFilter.h>
 #include <QApplication>
+#include <QEventLoop>
 #include <QPointer>
 #include <QTimer>
 #include <QVBoxLayout>
@@ -1229,6 +1230,20 @@ void SceneView::refine() {
 }
 
 bool SceneView::refining() const { return impl_->refining; }
+
+bool SceneView::waitUntilDrawn(double timeout_s) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto left = [&] {
+    return timeout_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  if (!waitUntilBuilt(timeout_s)) return false;
+  // The refinement starts from a timer after the first frame: until then the moving budget is shown.
+  while (showsDecimatedCopy() || refining() || building()) {
+    if (left() <= 0.0) return false;
+    QApplication::processEvents(QEventLoop::AllEvents, 20);
+  }
+  return true;
+}
 
 void SceneView::setCameraPreset(CameraPreset preset) {
   impl_->preset = preset;

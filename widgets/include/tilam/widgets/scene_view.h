@@ -91,6 +91,9 @@ class SceneView : public QWidget {
   bool waitUntilBuilt(double timeout_s);
   /// Whether the rest budget is being drawn progressively (over the next event-loop turns).
   bool refining() const;
+  /// Processes events until the last scene set is built and its rest frame drawn (refinement included), so
+  /// that a grab of the window shows it whole; false on timeout.
+  bool waitUntilDrawn(double timeout_s);
   /// Whether the GL shaders of the scenes' props are compiled: when first shown, the view draws one prop of
   /// each kind in a frame it does not show (Mesa's software renderer takes 0.15-0.25 s to compile them, which
   /// would otherwise stall the first scene's first frame).
