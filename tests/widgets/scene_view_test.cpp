@@ -315,6 +315,16 @@ TEST_F(SceneViewTest, ProgressiveRefinementDrawsTheSameFrameAsOneShot) {
   const PixelCounts counts = countClassPixels(one_shot);
   EXPECT_GT(counts.red, 200) << "posts in view: the picture can show occlusion errors";
   EXPECT_LT(differingFraction(progressive, one_shot), 0.0005);
+
+  // A camera preset's rest frame is drawn the same way (and so are layer toggles and point sizes).
+  view.setCameraPreset(CameraPreset::Side);
+  EXPECT_TRUE(view.refining()) << "the preset's frame is refined over the next event-loop turns";
+  ASSERT_TRUE(view.waitUntilDrawn(120.0));
+  ASSERT_TRUE(view.saveScreenshot(dir / "progressive-side.png", false));
+  ASSERT_TRUE(view.saveScreenshot(dir / "one-shot-side.png"));
+  EXPECT_LT(differingFraction(QImage(QString::fromStdString((dir / "progressive-side.png").string())),
+                              QImage(QString::fromStdString((dir / "one-shot-side.png").string()))),
+            0.0005);
 }
 
 // setScene returns before the scene is built; a newer scene supersedes one still building, and only the newer

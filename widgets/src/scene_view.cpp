@@ -716,7 +716,7 @@ void SceneView::setPointSize(float size_px) {
       if (part.cloud)
         for (auto& actor : part.actors)
           if (actor) actor->GetProperty()->SetPointSize(size_px);
-  if (!building()) impl_->window->Render();
+  if (!building()) refine();  // the rest budget, progressively: a one-shot frame held the GUI thread 0.4 s
 }
 
 void SceneView::setLayerVisible(const std::string& name, bool visible) {
@@ -724,8 +724,7 @@ void SceneView::setLayerVisible(const std::string& name, bool visible) {
   if (it == impl_->visible.end()) return;
   it->second = visible;
   if (building()) return;
-  selectNodes();
-  impl_->window->Render();
+  refine();  // the node choice for the layers shown, drawn progressively
 }
 
 bool SceneView::isLayerVisible(const std::string& name) const {
@@ -1295,7 +1294,7 @@ void SceneView::setCameraPreset(CameraPreset preset) {
       camera->SetViewAngle(60.0);
       selectNodes();
       renderer->ResetCameraClippingRange();
-      impl_->window->Render();
+      redraw();
       return;
     }
   }
@@ -1310,7 +1309,16 @@ void SceneView::setCameraPreset(CameraPreset preset) {
   camera->Zoom(preset == CameraPreset::ThreeQuarter ? 1.35 : 1.1);
   selectNodes();
   renderer->ResetCameraClippingRange();
-  impl_->window->Render();
+  redraw();
+}
+
+void SceneView::redraw() {
+  // A new scene's first frame is drawn at once (the refinement follows it); any other frame of the rest budget
+  // is drawn progressively.
+  if (impl_->first_frame || impl_->lod_on)
+    impl_->window->Render();
+  else
+    refine();
 }
 
 std::optional<Eigen::Vector3d> SceneView::pickPoint(int x, int y) {

@@ -146,6 +146,7 @@ class SceneView : public QWidget {
   void releaseRetired();
   void selectNodes();
   void refine();
+  void redraw();
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
