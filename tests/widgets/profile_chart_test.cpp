@@ -10,7 +10,10 @@
 #include <gtest/gtest.h>
 #include <QApplication>
 #include <QColor>
+#include <QCoreApplication>
 #include <QImage>
+#include <QtCharts/QChart>
+#include <QtCharts/QChartView>
 
 #include "golden_image.h"
 #include "widgets_test_env.h"
@@ -146,6 +149,64 @@ TEST_F(ProfileChartTest, GrowingProfileRedrawnInPlaceLooksLikeOneDrawnAnew) {
     }
   EXPECT_EQ(differ, 0) << "pixels unlike the chart drawn anew";
   EXPECT_GT(differ_half, 1000) << "the half profile looks different: the comparison can fail";
+}
+
+// Oracle: a laid-out chart is at rest, and its two plot areas share their left and right edges (a distance is at
+// one x in both). The left edges were aligned by feedback from the laid-out plot areas; where a margin moved the
+// x labels as well, that never settled: the charts laid themselves out again and again, ~20 ms a pass, for as
+// long as the window was open (found by `--bench gui-latency` during a live run).
+TEST_F(ProfileChartTest, ChartsComeToRestWithAlignedPlotAreas) {
+  const auto settle = [] {
+    for (int pass = 0; pass < 40; ++pass) {
+      QCoreApplication::sendPostedEvents();
+      QCoreApplication::processEvents();
+    }
+  };
+  // Attitudes from hundredths of a degree to a hundred degrees, of either sign: y labels of different widths.
+  struct Case {
+    double pitch_scale, pitch_offset, roll_scale, roll_offset, length_m;
+    QSize size;
+  };
+  const Case cases[] = {{0.8, 0.0, 2.5, -0.4, 9.4, QSize(900, 260)},
+                        {8.0, 0.0, 3.0, 0.0, 12.0, QSize(800, 600)},
+                        {0.05, 0.0, 25.0, -30.0, 140.0, QSize(900, 260)},
+                        {12.0, 100.0, 0.2, 0.0, 3.0, QSize(400, 300)},
+                        {1.5, -0.5, 1.5, 0.5, 57.3, QSize(1280, 320)},
+                        // A live run's first trajectory: the robot has not moved yet.
+                        {0.0, -7.7, 0.0, 3.2, 0.0, QSize(956, 320)}};
+  for (const Case& c : cases) {
+    std::vector<TerrainProfileSample> samples;
+    for (int k = 0; k <= 300; ++k) {
+      TerrainProfileSample s;
+      s.distance_m = c.length_m * k / 300.0;
+      s.pitch_deg = c.pitch_offset + c.pitch_scale * std::sin(s.distance_m / 2.0);
+      s.roll_deg = c.roll_offset + c.roll_scale * std::cos(s.distance_m / 1.5);
+      samples.push_back(s);
+    }
+    ProfileChart chart;
+    chart.setAttribute(Qt::WA_DontShowOnScreen);
+    chart.resize(c.size);
+    chart.show();
+    settle();
+    // As a live view updates it: one chart per event-loop turn.
+    chart.setProfiles({ProfileSeries{"EKF (live)", samples, false, kMagenta}}, ProfileChart::Charts::Pitch);
+    QCoreApplication::processEvents();
+    chart.setProfiles({ProfileSeries{"EKF (live)", samples, false, kMagenta}}, ProfileChart::Charts::Roll);
+    settle();
+    const QList<QtCharts::QChartView*> views = chart.findChildren<QtCharts::QChartView*>();
+    ASSERT_EQ(views.size(), 2);
+    int relayouts = 0;
+    for (QtCharts::QChartView* view : views)
+      QObject::connect(view->chart(), &QtCharts::QChart::plotAreaChanged, [&relayouts] { ++relayouts; });
+    settle();
+    const std::string where = "pitch x" + std::to_string(c.pitch_scale) + ", roll x" + std::to_string(c.roll_scale) +
+                              ", " + std::to_string(c.size.width()) + " x " + std::to_string(c.size.height()) + " px";
+    EXPECT_EQ(relayouts, 0) << where << ": the charts kept laying themselves out";
+    const QRectF pitch = views[0]->chart()->plotArea(), roll = views[1]->chart()->plotArea();
+    EXPECT_GT(pitch.width(), 0.5 * c.size.width()) << where;
+    EXPECT_NEAR(pitch.left(), roll.left(), 1.0) << where;
+    EXPECT_NEAR(pitch.right(), roll.right(), 1.0) << where;
+  }
 }
 
 TEST_F(ProfileChartTest, EmptyChartRenders) {

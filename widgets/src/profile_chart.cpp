@@ -13,6 +13,7 @@
 #include <QBuffer>
 #include <QByteArray>
 #include <QCoreApplication>
+#include <QFontMetricsF>
 #include <QGraphicsLayout>
 #include <QImage>
 #include <QPainter>
@@ -52,7 +53,7 @@ struct Range {
   bool empty() const { return lo > hi; }
 };
 
-// Outer padding of each chart; the left one grows to align the plot areas (alignPlotAreas).
+// Outer padding of each chart; the left one grows to align the plot areas (ProfileChart::alignPlotAreas).
 const QMargins kMargins(4, 4, 8, 4);
 
 QValueAxis* makeAxis(const QString& title) {
@@ -128,6 +129,21 @@ void fitY(QValueAxis* axis, const Range& range) {
   setAxisRange(axis, std::floor(lo / step) * step, std::ceil(hi / step) * step);
 }
 
+// The widest tick label of `chart`'s y axis, in its labels' font. Qt Charts lays a label out as rich text, whose
+// width differs from the text's advance by the same amount in both charts.
+double yLabelWidth(QChart* chart) {
+  const QValueAxis* axis = yAxis(chart);
+  const QFontMetricsF metrics(axis->labelsFont());
+  const QByteArray format = axis->labelFormat().toLatin1();
+  const double step = axis->tickInterval();
+  const double first = std::ceil(axis->min() / step - 1e-9);  // in steps: ticks are anchored at 0
+  const double last = std::floor(axis->max() / step + 1e-9);
+  double widest = 0.0;
+  for (double k = first; k <= last; k += 1.0)
+    widest = std::max(widest, metrics.horizontalAdvance(QString::asprintf(format.constData(), k * step)));
+  return widest;
+}
+
 }  // namespace
 
 struct ProfileChart::Impl {
@@ -152,8 +168,6 @@ ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_u
     auto* view = new QChartView(chart, this);
     view->setRenderHint(QPainter::Antialiasing);
     layout->addWidget(view, stretch);
-    // Queued: after the layout pass that moved the plot area. Converges in one step (alignPlotAreas).
-    connect(chart, &QChart::plotAreaChanged, this, &ProfileChart::alignPlotAreas, Qt::QueuedConnection);
   }
   setProfiles({});
 }
@@ -236,30 +250,29 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Chart
     }
   }
 
-  // Distance exactly over the data (from 0 for a run from its start), ticks at round distances.
+  // Distance exactly over the data (from 0 for a run from its start), ticks at round distances; 1 m for a robot
+  // that has not moved yet.
   const double x_lo = x.empty() ? 0.0 : std::min(0.0, x.lo);
-  const double x_hi = x.empty() ? 1.0 : std::max(x.hi, x_lo + 1e-3);
+  const double x_hi = x.empty() || x.hi - x_lo < 1e-3 ? x_lo + 1.0 : x.hi;
   for (int q = 0; q < 2; ++q) {
     if ((q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch)) continue;
     setAxisRange(xAxis(charts[q]), x_lo, x_hi);
     fitY(yAxis(charts[q]), y[q]);
   }
+  alignPlotAreas();
 }
 
 void ProfileChart::alignPlotAreas() {
-  // Each chart places its plot area after its own y labels, which differ in width. Both get the left edge of
-  // the wider one: the narrower chart's left margin grows by the difference. A chart's natural left edge (at
-  // the base margin) is its plot area's left minus the extra margin it has now, so one pass settles it, and
-  // the pass after the relayout changes nothing (no plotAreaChanged, no further pass).
+  // Each chart places its plot area after its y labels, which differ in width between the charts: the chart with
+  // the narrower labels gets the difference as extra left margin. From the labels, not from the laid-out plot
+  // areas: a margin also moves the x labels, which can move the plot area again, and feedback from it never
+  // settled (the charts laid themselves out again and again, ~20 ms a pass).
   QChart* charts[] = {impl_->pitch, impl_->roll};
-  double natural[2], target = 0.0;
-  for (int k = 0; k < 2; ++k) {
-    natural[k] = charts[k]->plotArea().left() - (charts[k]->margins().left() - kMargins.left());
-    target = std::max(target, natural[k]);
-  }
+  const double widths[] = {yLabelWidth(charts[0]), yLabelWidth(charts[1])};
+  const double widest = std::max(widths[0], widths[1]);
   for (int k = 0; k < 2; ++k) {
     QMargins margins = kMargins;
-    margins.setLeft(kMargins.left() + static_cast<int>(std::lround(target - natural[k])));
+    margins.setLeft(kMargins.left() + static_cast<int>(std::lround(widest - widths[k])));
     if (margins != charts[k]->margins()) charts[k]->setMargins(margins);
   }
 }
@@ -274,7 +287,7 @@ Status ProfileChart::saveImage(const std::filesystem::path& png, QSize size) con
   offscreen.setAttribute(Qt::WA_DontShowOnScreen);
   offscreen.resize(size);
   offscreen.show();
-  // Layout, the queued alignment of the plot areas, and the relayout it causes.
+  // Layout, and the posted relayouts of the charts' items.
   for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
 
   QImage image(size, QImage::Format_RGB32);
