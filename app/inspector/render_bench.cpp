@@ -1,8 +1,10 @@
 #include "inspector/render_bench.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -14,12 +16,15 @@
 #include <thread>
 #include <vector>
 
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 #include <QApplication>
 #include <QElapsedTimer>
 #include <QEventLoop>
 #include <QImage>
-#include <QProcess>
 #include <QTimer>
 #include <nlohmann/json.hpp>
 
@@ -433,6 +438,75 @@ bool spinUntil(const std::function<bool()>& done, double timeout_s) {
   return true;
 }
 
+// The simulated robot of the live phase, started with posix_spawn: QProcess forks, and a fork marks every page of
+// the inspector (a 10 M-point map is ~1 GB) copy-on-write, so that the GUI thread's first frames after it fault
+// page by page (~50 ms of the first live view's frame, measured with perf). A robot is not started by the
+// inspector in use; the bench's own start must not be counted against it.
+class RobotProcess {
+ public:
+  RobotProcess() = default;
+  RobotProcess(const RobotProcess&) = delete;
+  RobotProcess& operator=(const RobotProcess&) = delete;
+  ~RobotProcess() { stop(5.0); }
+
+  // Empty on success, else why not.
+  std::string start(const std::vector<std::string>& args) {
+    int fds[2];
+    if (::pipe2(fds, O_CLOEXEC) != 0) return std::string("pipe: ") + std::strerror(errno);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+    posix_spawn_file_actions_adddup2(&actions, fds[1], STDERR_FILENO);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    const int err = ::posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ);
+    posix_spawn_file_actions_destroy(&actions);
+    ::close(fds[1]);
+    if (err != 0) {
+      ::close(fds[0]);
+      pid_ = -1;
+      return args[0] + ": " + std::strerror(err);
+    }
+    stderr_ = fds[0];
+    ::fcntl(stderr_, F_SETFL, ::fcntl(stderr_, F_GETFL) | O_NONBLOCK);
+    return {};
+  }
+  // What the robot wrote to stderr since the last call (never blocks).
+  std::string readStderr() {
+    std::string out;
+    char buffer[4096];
+    ssize_t n;
+    while (stderr_ >= 0 && (n = ::read(stderr_, buffer, sizeof buffer)) > 0)
+      out.append(buffer, static_cast<std::size_t>(n));
+    return out;
+  }
+  bool running() { return pid_ > 0 && ::waitpid(pid_, &status_, WNOHANG) == 0; }
+  // SIGTERM, then SIGKILL after `grace_s`; reaps the child.
+  void stop(double grace_s) {
+    if (pid_ > 0) {
+      if (running()) {
+        ::kill(pid_, SIGTERM);
+        const auto t0 = Clock::now();
+        while (running() && since(t0) < grace_s) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+        if (running()) {
+          ::kill(pid_, SIGKILL);
+          ::waitpid(pid_, &status_, 0);
+        }
+      }
+      pid_ = -1;
+    }
+    if (stderr_ >= 0) ::close(stderr_);
+    stderr_ = -1;
+  }
+
+ private:
+  pid_t pid_ = -1;
+  int stderr_ = -1;
+  int status_ = 0;
+};
+
 // Until the window's view shows the newest request at full resolution.
 bool viewSettled(widgets::MainWindow& window) {
   const widgets::SceneView& view = *window.sceneView();
@@ -486,25 +560,24 @@ int runGuiLatencyBench(const std::string& session, std::size_t points, double ro
 
   // 2. A live robot run, watched to its end.
   {
-    const QString robot_exe = QCoreApplication::applicationDirPath() + QStringLiteral("/tilam-robot");
-    QProcess robot;
-    robot.setProcessChannelMode(QProcess::SeparateChannels);
-    robot.start(robot_exe, {QStringLiteral("--sim"), QStringLiteral("--speed"), QString::number(robot_speed),
-                            QStringLiteral("--listen"), QStringLiteral("127.0.0.1:0")});
-    QString log;
+    const std::string robot_exe = QCoreApplication::applicationDirPath().toStdString() + "/tilam-robot";
+    RobotProcess robot;
+    std::string log;
     int port = 0;
-    const bool listening =
-        robot.waitForStarted(20'000) && spinUntil(
-                                            [&] {
-                                              log += QString::fromUtf8(robot.readAllStandardError());
-                                              const int at = log.indexOf(QStringLiteral("serving ws://127.0.0.1:"));
-                                              if (at >= 0)
-                                                port = log.mid(at + 23).section(QLatin1Char(' '), 0, 0).toInt();
-                                              return port > 0;
-                                            },
-                                            120.0);
+    const std::string started =
+        robot.start({robot_exe, "--sim", "--speed", std::to_string(robot_speed), "--listen", "127.0.0.1:0"});
+    const bool listening = started.empty() &&
+                           spinUntil(
+                               [&] {
+                                 log += robot.readStderr();
+                                 const auto at = log.find("serving ws://127.0.0.1:");
+                                 if (at != std::string::npos) port = std::atoi(log.c_str() + at + 23);
+                                 return port > 0 || !robot.running();
+                               },
+                               120.0) &&
+                           port > 0;
     if (!listening) {
-      fail(robot_exe.toStdString() + " did not start listening: " + log.toStdString());
+      fail(robot_exe + " did not start listening: " + (started.empty() ? log : started));
     } else {
       bool ended = false;
       std::size_t updates = 0;
@@ -536,8 +609,7 @@ int runGuiLatencyBench(const std::string& session, std::size_t points, double ro
       QObject::disconnect(on_view);
       window.disconnectFromRobot();
     }
-    robot.terminate();
-    if (!robot.waitForFinished(20'000)) robot.kill();
+    robot.stop(20.0);
   }
 
   // 3. A session: opened (its methods run or read), merged, accepted, exported.
