@@ -52,9 +52,10 @@ class SceneView : public QWidget {
   /// The level of detail: a cloud layer above `octree_threshold_points` is drawn from an octree
   /// (point_octree.h), its nodes chosen per camera under a point budget and drawn progressively; smaller
   /// layers are drawn whole, in one frame (a first frame of 200 k points drawn whole took 0.27 s under Mesa's
-  /// software renderer, 50 k points about 15-50 ms).
+  /// software renderer; a live scan of 45 k points 30-70 ms the first time, and with the threshold at the first
+  /// frame's points it is drawn in frames of at most ~25 k).
   struct LodSettings {
-    std::size_t octree_threshold_points = 50'000;
+    std::size_t octree_threshold_points = 25'000;
     /// Points drawn at rest: 10 M-point maps draw in about 0.8 s under Mesa's software renderer and look as
     /// the full cloud at 1280x800 (README, `--bench render`).
     std::size_t rest_budget_points = 2'500'000;
