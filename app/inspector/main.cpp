@@ -27,6 +27,7 @@
 #include "tilam/live/endpoint.h"
 #include "tilam/widgets/live_controller.h"
 #include "tilam/widgets/main_window.h"
+#include "tilam/widgets/profile_chart.h"
 #include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 
@@ -76,7 +77,8 @@ int renderView(const Options& o, ViewRequest request, const PipelineSettings& ba
 
 // Writes the window as PNG once its view is built (atomically).
 int writeWindowPng(MainWindow& window, const std::string& png, const std::string& what) {
-  while (window.sceneBuilder()->busy()) QApplication::processEvents(QEventLoop::WaitForMoreEvents);
+  while (window.sceneBuilder()->busy() || window.profileChart()->updating())
+    QApplication::processEvents(QEventLoop::WaitForMoreEvents);
   // Built, and its rest frame drawn: a large cloud's first frame shows its coarsest points only.
   if (!window.sceneView()->waitUntilDrawn(120.0)) return fail(png + ": the view was not drawn within 120 s");
   QApplication::processEvents();

@@ -34,6 +34,7 @@
 #include "tilam/io/cloud_readers.h"
 #include "tilam/widgets/live_controller.h"
 #include "tilam/widgets/main_window.h"
+#include "tilam/widgets/profile_chart.h"
 #include "tilam/widgets/scene_builder.h"
 #include "tilam/widgets/scene_view.h"
 #include "tilam/widgets/task_runner.h"
@@ -511,7 +512,7 @@ class RobotProcess {
 bool viewSettled(widgets::MainWindow& window) {
   const widgets::SceneView& view = *window.sceneView();
   return !window.tasks()->busy() && !window.sceneBuilder()->busy() && !view.building() && !view.showsDecimatedCopy() &&
-         !view.refining();
+         !view.refining() && !window.profileChart()->updating();
 }
 
 }  // namespace

@@ -12,8 +12,10 @@
 #include <QColor>
 #include <QCoreApplication>
 #include <QImage>
+#include <QTest>
 #include <QtCharts/QChart>
 #include <QtCharts/QChartView>
+#include <QtCharts/QLineSeries>
 
 #include "golden_image.h"
 #include "widgets_test_env.h"
@@ -207,6 +209,38 @@ TEST_F(ProfileChartTest, ChartsComeToRestWithAlignedPlotAreas) {
     EXPECT_NEAR(pitch.left(), roll.left(), 1.0) << where;
     EXPECT_NEAR(pitch.right(), roll.right(), 1.0) << where;
   }
+}
+
+// Oracle: the charts' own series. showProfiles draws the pitch chart at once and the roll chart on a later
+// event-loop turn; a newer call drops a roll update still waiting.
+TEST_F(ProfileChartTest, ShowProfilesDrawsRollOnALaterTurnAndANewerCallSupersedesIt) {
+  ProfileChart chart;
+  const QList<QtCharts::QChartView*> views = chart.findChildren<QtCharts::QChartView*>();
+  ASSERT_EQ(views.size(), 2);
+  const auto points = [&](int k) {  // of the chart's first line; -1 without lines
+    const QList<QtCharts::QAbstractSeries*> lines = views[k]->chart()->series();
+    return lines.isEmpty() ? -1 : static_cast<QtCharts::QLineSeries*>(lines.front())->count();
+  };
+  const auto wait = [&] {
+    for (int pass = 0; pass < 200 && chart.updating(); ++pass) QTest::qWait(5);
+  };
+  const std::vector<TerrainProfileSample> samples = climb();
+  const int n = static_cast<int>(samples.size());
+  chart.showProfiles({ProfileSeries{"run", samples, false, kMagenta}});
+  EXPECT_TRUE(chart.updating());
+  EXPECT_EQ(points(0), n);
+  EXPECT_EQ(points(1), -1) << "the roll chart was drawn in the same turn";
+  EXPECT_EQ(chart.profiles().size(), 1u);
+  wait();
+  EXPECT_FALSE(chart.updating());
+  EXPECT_EQ(points(1), n);
+
+  chart.showProfiles({ProfileSeries{"run", {samples.begin(), samples.begin() + 10}, false, kMagenta}});
+  chart.setProfiles({});
+  EXPECT_FALSE(chart.updating());
+  QTest::qWait(50);
+  EXPECT_EQ(points(0), -1);
+  EXPECT_EQ(points(1), -1) << "a superseded roll update was drawn";
 }
 
 TEST_F(ProfileChartTest, EmptyChartRenders) {

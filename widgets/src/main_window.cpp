@@ -63,6 +63,12 @@ namespace {
 // What a tree item stands for.
 enum ItemRole { kViewRole = Qt::UserRole, kScanRole, kMethodRole };
 
+// A trajectory's profile as plotted: every 0.1 m, and at most ~400 samples (about 2 px apart in a docked chart),
+// so that a long run's lines stay as cheap to lay out and draw as a short one's.
+std::vector<TerrainProfileSample> plottedProfile(const Trajectory& trajectory, const TerrainModel* model) {
+  return terrainProfile(trajectory, model, std::max(0.1, pathLength(trajectory) / 400.0));
+}
+
 }  // namespace
 
 MainWindow::MainWindow(QWidget* parent)
@@ -616,7 +622,7 @@ void MainWindow::refreshProfile(int scan) {
   for (const auto& [m, r] : model_.runs()) {
     ProfileSeries s;
     s.name = q(toString(m));
-    s.samples = terrainProfile(r->trajectory, m == LocalizationMethod::Tilam ? model : nullptr);
+    s.samples = plottedProfile(r->trajectory, m == LocalizationMethod::Tilam ? model : nullptr);
     s.dashed = m != LocalizationMethod::Tilam;
     series.push_back(std::move(s));
   }
@@ -624,17 +630,17 @@ void MainWindow::refreshProfile(int scan) {
   if (doc && doc->isSession() && !doc->session->ground_truth.empty()) {
     ProfileSeries truth;
     truth.name = tr("ground truth");
-    truth.samples = terrainProfile(doc->session->ground_truth, nullptr);
+    truth.samples = plottedProfile(doc->session->ground_truth, nullptr);
     truth.dashed = true;
     truth.color = QColor(90, 90, 90);
     series.push_back(std::move(truth));
   }
-  profile_->setProfiles(series);
+  profile_->showProfiles(series);
 }
 
 void MainWindow::refreshLiveProfile() {
   // The EKF's pitch and roll along the path so far, from the newest trajectory the robot sent: every 5 s and
-  // at the end of the run, at most 300 samples (redrawing the chart is the expensive part).
+  // at the end of the run (redrawing the chart is the expensive part).
   const inspector::LiveSnapshot snapshot = live_->snapshot();
   const std::shared_ptr<const Trajectory>& trajectory = snapshot.trajectory;
   if (!trajectory || trajectory->size() < 2 || trajectory == live_profile_source_) return;
@@ -643,11 +649,8 @@ void MainWindow::refreshLiveProfile() {
   live_profile_source_ = trajectory;
   ProfileSeries series;
   series.name = tr("EKF (live)");
-  series.samples = terrainProfile(*trajectory, nullptr, std::max(0.1, pathLength(*trajectory) / 300.0));
-  // One chart per event-loop turn: both at once held the GUI thread for ~60 ms.
-  profile_->setProfiles({series}, ProfileChart::Charts::Pitch);
-  QTimer::singleShot(1, profile_,
-                     [chart = profile_, series] { chart->setProfiles({series}, ProfileChart::Charts::Roll); });
+  series.samples = plottedProfile(*trajectory, nullptr);
+  profile_->showProfiles({series});
 }
 
 void MainWindow::refreshMergePanel() {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -18,6 +19,7 @@
 #include <QImage>
 #include <QPainter>
 #include <QPen>
+#include <QTimer>
 #include <QVBoxLayout>
 #include <QtCharts/QChart>
 #include <QtCharts/QChartView>
@@ -148,6 +150,8 @@ double yLabelWidth(QChart* chart) {
 
 struct ProfileChart::Impl {
   std::vector<ProfileSeries> profiles;
+  std::uint64_t updates = 0;  // setProfiles calls: a pending roll update of showProfiles is dropped when older
+  bool roll_pending = false;
   QChart* pitch = nullptr;  // owned by their views
   QChart* roll = nullptr;
 };
@@ -176,7 +180,21 @@ ProfileChart::~ProfileChart() = default;
 
 const std::vector<ProfileSeries>& ProfileChart::profiles() const { return impl_->profiles; }
 
+void ProfileChart::showProfiles(const std::vector<ProfileSeries>& profiles) {
+  setProfiles(profiles, Charts::Pitch);
+  impl_->roll_pending = true;
+  // A timer, not a posted event: Qt delivers the posted events of one pass together, with no input between.
+  QTimer::singleShot(1, this, [this, profiles, update = impl_->updates] {
+    if (impl_->updates != update) return;  // superseded
+    setProfiles(profiles, Charts::Roll);
+  });
+}
+
+bool ProfileChart::updating() const { return impl_->roll_pending; }
+
 void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Charts which) {
+  ++impl_->updates;
+  impl_->roll_pending = false;
   impl_->profiles = profiles;
   QChart* charts[] = {impl_->pitch, impl_->roll};
 

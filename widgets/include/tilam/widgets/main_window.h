@@ -95,6 +95,7 @@ class MainWindow : public QMainWindow {
   void exportReport(const QString& path);      ///< .md, with the profile plot and the view as PNG next to it
 
   SceneView* sceneView() const { return view_; }
+  ProfileChart* profileChart() const { return profile_; }
   TaskRunner* tasks() const { return tasks_; }
   /// Builds the file views' scenes (busy() until the view shows them).
   SceneBuilder* sceneBuilder() const { return scene_builder_; }

@@ -38,10 +38,16 @@ class ProfileChart : public QWidget {
   ~ProfileChart() override;
 
   enum class Charts { Both, Pitch, Roll };
-  /// Shows `profiles` in place of what was shown, in both charts or one (a live view updates one per event-loop
-  /// turn: each takes ~20-30 ms under software rendering); axis ranges fit the data of all of them. Lines
-  /// like those shown (a growing live profile) take the new points in place.
+  /// Shows `profiles` in place of what was shown, in both charts or one; axis ranges fit the data of all of
+  /// them. Lines like those shown (a growing live profile) take the new points in place. Supersedes a pending
+  /// showProfiles.
   void setProfiles(const std::vector<ProfileSeries>& profiles, Charts which = Charts::Both);
+  /// setProfiles over two event-loop turns, for a window that must stay responsive: the pitch chart now, the
+  /// roll chart from a timer (each takes ~20-30 ms to lay out and draw under software rendering; both in one
+  /// turn held the GUI thread ~60 ms). profiles() is `profiles` at once.
+  void showProfiles(const std::vector<ProfileSeries>& profiles);
+  /// True while the roll chart of a showProfiles waits for its turn.
+  bool updating() const;
   const std::vector<ProfileSeries>& profiles() const;
 
   /// Renders the chart at `size` (pixels; independent of the widget's own size, which is left alone) and writes it
