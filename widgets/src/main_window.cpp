@@ -65,6 +65,17 @@ enum ItemRole { kViewRole = Qt::UserRole, kScanRole, kMethodRole };
 
 // A trajectory's profile as plotted: every 0.1 m, and at most ~400 samples (about 2 px apart in a docked chart),
 // so that a long run's lines stay as cheap to lay out and draw as a short one's.
+// Runs `change` on `widget` with its updates off: a progress bar's new value and a status bar's new message are
+// repainted at once (QWidget::repaint), and with the 3D view's GL widget in the window each such repaint
+// composes the whole window (~15-20 ms under software rendering; a task's progress reports every 50 ms). Turned
+// back on, the widget is repainted with the window's next paint.
+template <typename Change>
+void withoutRepaint(QWidget* widget, Change&& change) {
+  widget->setUpdatesEnabled(false);
+  change();
+  widget->setUpdatesEnabled(true);
+}
+
 std::vector<TerrainProfileSample> plottedProfile(const Trajectory& trajectory, const TerrainModel* model) {
   return terrainProfile(trajectory, model, std::max(0.1, pathLength(trajectory) / 400.0));
 }
@@ -100,7 +111,7 @@ MainWindow::MainWindow(QWidget* parent)
   statusBar()->addPermanentWidget(cancel_);
   connect(cancel_, &QPushButton::clicked, tasks_, &TaskRunner::cancel);
   connect(tasks_, &TaskRunner::started, this, [this](const QString& title) {
-    progress_->setValue(0);
+    withoutRepaint(progress_, [&] { progress_->setValue(0); });
     progress_->setFormat(title + QStringLiteral(" %p%"));
     progress_->show();
     cancel_->show();
@@ -109,8 +120,8 @@ MainWindow::MainWindow(QWidget* parent)
     log(title + QStringLiteral("…"));
   });
   connect(tasks_, &TaskRunner::progressed, this, [this](double fraction, const QString& step) {
-    progress_->setValue(static_cast<int>(1000.0 * fraction));
-    statusBar()->showMessage(step);
+    withoutRepaint(progress_, [&] { progress_->setValue(static_cast<int>(1000.0 * fraction)); });
+    showStatus(step);
   });
   connect(tasks_, &TaskRunner::finished, this, [this](const QString& title, bool cancelled) {
     progress_->hide();
@@ -118,7 +129,7 @@ MainWindow::MainWindow(QWidget* parent)
     parameters_->setRunEnabled(true);
     refreshMergePanel();
     if (cancelled) log(title + tr(": cancelled"));
-    statusBar()->showMessage(cancelled ? tr("%1: cancelled").arg(title) : tr("%1: done").arg(title), 5000);
+    showStatus(cancelled ? tr("%1: cancelled").arg(title) : tr("%1: done").arg(title), 5000);
     emit taskFinished(title, cancelled);
   });
   connect(view_, &SceneView::pointPicked, this, [this](double x, double y, double z) {
@@ -126,7 +137,7 @@ MainWindow::MainWindow(QWidget* parent)
   });
   connect(view_, &SceneView::distanceMeasured, this, [this](double d) {
     log(tr("distance: %1 m").arg(d, 0, 'f', 3));
-    statusBar()->showMessage(tr("distance %1 m").arg(d, 0, 'f', 3));
+    showStatus(tr("distance %1 m").arg(d, 0, 'f', 3));
   });
 
   link_timer_ = new QTimer(this);
@@ -137,7 +148,7 @@ MainWindow::MainWindow(QWidget* parent)
   restoreGeometry(settings.value(QStringLiteral("window/geometry")).toByteArray());
   restoreState(settings.value(QStringLiteral("window/state")).toByteArray());
   refreshMergePanel();
-  statusBar()->showMessage(tr("Open a session directory or a cloud file (File ▸ Open, or drop it here)"));
+  showStatus(tr("Open a session directory or a cloud file (File ▸ Open, or drop it here)"));
 }
 
 MainWindow::~MainWindow() = default;
@@ -280,7 +291,7 @@ void MainWindow::buildMenus() {
   measure->setShortcut(QKeySequence(tr("Ctrl+D")));
   connect(measure, &QAction::toggled, this, [this](bool on) {
     view_->setMeasureMode(on);
-    statusBar()->showMessage(on ? tr("Measure: click two points") : tr("Click a point to see its coordinates"));
+    showStatus(on ? tr("Measure: click two points") : tr("Click a point to see its coordinates"));
   });
 
   QMenu* merge = menuBar()->addMenu(tr("&Merge"));
@@ -331,7 +342,7 @@ void MainWindow::buildControllers() {
     connect(c, &Controller::errorRaised, this, &MainWindow::showError);
     connect(c, &Controller::taskFailed, this, &MainWindow::taskFailed);
     connect(c, &Controller::logged, this, &MainWindow::log);
-    connect(c, &Controller::statusMessage, this, [this](const QString& m) { statusBar()->showMessage(m); });
+    connect(c, &Controller::statusMessage, this, [this](const QString& m) { showStatus(m); });
   }
   connect(parameters_, &ParametersPanel::rerunRequested, session_, &SessionController::rerun);
   connect(session_, &SessionController::opened, this, &MainWindow::documentShown);
@@ -359,7 +370,7 @@ void MainWindow::buildControllers() {
   });
   connect(live_, &LiveController::serviceReplied, this, [this](const QString& name, bool ok, const QString& m) {
     log(tr("%1: %2").arg(name, ok ? m : tr("failed: %1").arg(m)));
-    statusBar()->showMessage(ok ? m : tr("%1 failed: %2").arg(name, m), 8000);
+    showStatus(ok ? m : tr("%1 failed: %2").arg(name, m), 8000);
     emit serviceReplied(name, ok, m);
   });
   connect(live_, &LiveController::runEnded, this, [this](const QString& state, const QString& record_dir) {
@@ -438,7 +449,7 @@ void MainWindow::scanNow() { live_->callService(QString::fromLatin1(foxglove::to
 void MainWindow::mergeNow() { live_->callService(QString::fromLatin1(foxglove::topics::kMergeNowService)); }
 
 void MainWindow::openRecordedSession() {
-  if (recording_.isEmpty()) return statusBar()->showMessage(tr("No recording of the robot on this machine"), 5000);
+  if (recording_.isEmpty()) return showStatus(tr("No recording of the robot on this machine"), 5000);
   openPath(recording_);
 }
 
@@ -562,7 +573,7 @@ void MainWindow::showScenes(std::vector<Scene> scenes, bool keep_camera) {
 void MainWindow::showView(ViewKind view, int scan) {
   if (live_mode_) {
     if (view == ViewKind::Merge) {
-      statusBar()->showMessage(tr("The robot merges its scans itself: Robot ▸ Merge now asks it to"), 8000);
+      showStatus(tr("The robot merges its scans itself: Robot ▸ Merge now asks it to"), 8000);
       view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(live_->view())));
       return;
     }
@@ -651,6 +662,10 @@ void MainWindow::refreshLiveProfile() {
   series.name = tr("EKF (live)");
   series.samples = plottedProfile(*trajectory, nullptr);
   profile_->showProfiles({series});
+}
+
+void MainWindow::showStatus(const QString& message, int timeout_ms) {
+  withoutRepaint(statusBar(), [&] { statusBar()->showMessage(message, timeout_ms); });
 }
 
 void MainWindow::refreshMergePanel() {

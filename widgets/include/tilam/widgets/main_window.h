@@ -132,6 +132,8 @@ class MainWindow : public QMainWindow {
   void refreshLayers();
   void refreshProfile(int scan);
   void refreshMergePanel();
+  /// The status bar's message (statusBar()->showMessage, without its immediate repaint).
+  void showStatus(const QString& message, int timeout_ms = 0);
   void showInteractiveMap();
   /// keep_camera: the camera stays where it is (live updates of one view).
   void showScenes(std::vector<inspector::Scene> scenes, bool keep_camera = false);
