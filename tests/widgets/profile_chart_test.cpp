@@ -11,7 +11,10 @@
 #include <QApplication>
 #include <QColor>
 #include <QCoreApplication>
+#include <QGuiApplication>
 #include <QImage>
+#include <QPixmap>
+#include <QScreen>
 #include <QTest>
 #include <QtCharts/QChart>
 #include <QtCharts/QChartView>
@@ -241,6 +244,42 @@ TEST_F(ProfileChartTest, ShowProfilesDrawsRollOnALaterTurnAndANewerCallSupersede
   QTest::qWait(50);
   EXPECT_EQ(points(0), -1);
   EXPECT_EQ(points(1), -1) << "a superseded roll update was drawn";
+}
+
+// Oracle: the pixels on the screen (the X server's, not a fresh render of the widget). The chart views draw
+// only when told (a scene update of Qt Charts forced a whole-window repaint in its own event, ~20 ms a chart
+// under software rendering): new profiles must still reach the screen, in both charts.
+TEST_F(ProfileChartTest, NewProfilesReachTheScreen) {
+  ProfileChart chart;
+  chart.resize(800, 500);
+  chart.show();
+  ASSERT_TRUE(QTest::qWaitForWindowExposed(&chart, 10'000));
+  const auto onScreen = [&] {
+    for (int pass = 0; pass < 20; ++pass) {
+      QApplication::processEvents();
+      QTest::qWait(5);
+    }
+    return QGuiApplication::primaryScreen()->grabWindow(chart.winId()).toImage();
+  };
+  const auto halves = [&](const QImage& image, const QColor& color) {  // pixels of `color` in the top, bottom half
+    const QImage top = image.copy(0, 0, image.width(), image.height() / 2);
+    const QImage bottom = image.copy(0, image.height() / 2, image.width(), image.height() - image.height() / 2);
+    return std::pair{countNear(top, color), countNear(bottom, color)};
+  };
+  chart.showProfiles({ProfileSeries{"run", climb(), false, kMagenta}});
+  const QImage first = onScreen();
+  ASSERT_FALSE(chart.updating());
+  const auto [magenta_top, magenta_bottom] = halves(first, kMagenta);
+  EXPECT_GT(magenta_top, 200) << "the pitch line is not on the screen";
+  EXPECT_GT(magenta_bottom, 200) << "the roll line is not on the screen";
+
+  chart.showProfiles({ProfileSeries{"run", climb(), false, kTeal}});
+  const QImage second = onScreen();
+  const auto [teal_top, teal_bottom] = halves(second, kTeal);
+  const auto [old_top, old_bottom] = halves(second, kMagenta);
+  EXPECT_GT(teal_top, 200) << "the new pitch line did not reach the screen";
+  EXPECT_GT(teal_bottom, 200) << "the new roll line did not reach the screen";
+  EXPECT_LT(old_top + old_bottom, 20) << "the old lines are still on the screen";
 }
 
 TEST_F(ProfileChartTest, EmptyChartRenders) {

@@ -55,6 +55,9 @@ struct Range {
   bool empty() const { return lo > hi; }
 };
 
+// How long after the pitch chart showProfiles updates the roll chart.
+constexpr int kRollAfter_ms = 60;
+
 // Outer padding of each chart; the left one grows to align the plot areas (ProfileChart::alignPlotAreas).
 const QMargins kMargins(4, 4, 8, 4);
 
@@ -154,6 +157,7 @@ struct ProfileChart::Impl {
   bool roll_pending = false;
   QChart* pitch = nullptr;  // owned by their views
   QChart* roll = nullptr;
+  std::vector<QChartView*> views;  // pitch, roll
 };
 
 ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_unique<Impl>()) {
@@ -171,7 +175,13 @@ ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_u
   for (auto [chart, stretch] : {std::pair{impl_->pitch, 6}, std::pair{impl_->roll, 5}}) {
     auto* view = new QChartView(chart, this);
     view->setRenderHint(QPainter::Antialiasing);
+    // Drawn when setProfiles says so (and when shown, resized or uncovered): a scene update of Qt Charts repaints
+    // the whole window inside its own event (QGraphicsView dispatches the window's pending update request), and
+    // with the 3D view's GL widget in the window that is ~20 ms a chart under software rendering, held together
+    // with whatever else that pass of the event loop delivers.
+    view->setViewportUpdateMode(QGraphicsView::NoViewportUpdate);
     layout->addWidget(view, stretch);
+    impl_->views.push_back(view);
   }
   setProfiles({});
 }
@@ -183,8 +193,10 @@ const std::vector<ProfileSeries>& ProfileChart::profiles() const { return impl_-
 void ProfileChart::showProfiles(const std::vector<ProfileSeries>& profiles) {
   setProfiles(profiles, Charts::Pitch);
   impl_->roll_pending = true;
-  // A timer, not a posted event: Qt delivers the posted events of one pass together, with no input between.
-  QTimer::singleShot(1, this, [this, profiles, update = impl_->updates] {
+  // The roll chart once the pitch chart is laid out, has updated its scene and is painted: Qt Charts spreads
+  // that over two or three passes of the event loop (each pass delivers the events posted before it, with no
+  // input or timer in between), and a roll update due sooner joined them in one ~60 ms stall.
+  QTimer::singleShot(kRollAfter_ms, this, [this, profiles, update = impl_->updates] {
     if (impl_->updates != update) return;  // superseded
     setProfiles(profiles, Charts::Roll);
   });
@@ -197,6 +209,7 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Chart
   impl_->roll_pending = false;
   impl_->profiles = profiles;
   QChart* charts[] = {impl_->pitch, impl_->roll};
+  const auto skip = [which](int q) { return (q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch); };
 
   // The lines of each chart: per profile its measured line, then one line per stretch the model covered
   // (the first of those carries the legend entry).
@@ -244,7 +257,7 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Chart
   }
 
   for (int q = 0; q < 2; ++q) {
-    if ((q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch)) continue;
+    if (skip(q)) continue;
     // The same lines as shown (a live profile growing): new points in place. Taking the series down and
     // making new ones rebuilt the legend and re-laid the chart (~30 ms a chart under software rendering).
     const QList<QtCharts::QAbstractSeries*> shown = charts[q]->series();
@@ -273,11 +286,13 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Chart
   const double x_lo = x.empty() ? 0.0 : std::min(0.0, x.lo);
   const double x_hi = x.empty() || x.hi - x_lo < 1e-3 ? x_lo + 1.0 : x.hi;
   for (int q = 0; q < 2; ++q) {
-    if ((q == 0 && which == Charts::Roll) || (q == 1 && which == Charts::Pitch)) continue;
+    if (skip(q)) continue;
     setAxisRange(xAxis(charts[q]), x_lo, x_hi);
     fitY(yAxis(charts[q]), y[q]);
   }
   alignPlotAreas();
+  for (int q = 0; q < static_cast<int>(impl_->views.size()); ++q)
+    if (!skip(q)) impl_->views[static_cast<std::size_t>(q)]->viewport()->update();  // with the window's next paint
 }
 
 void ProfileChart::alignPlotAreas() {

@@ -42,9 +42,9 @@ class ProfileChart : public QWidget {
   /// them. Lines like those shown (a growing live profile) take the new points in place. Supersedes a pending
   /// showProfiles.
   void setProfiles(const std::vector<ProfileSeries>& profiles, Charts which = Charts::Both);
-  /// setProfiles over two event-loop turns, for a window that must stay responsive: the pitch chart now, the
-  /// roll chart from a timer (each takes ~20-30 ms to lay out and draw under software rendering; both in one
-  /// turn held the GUI thread ~60 ms). profiles() is `profiles` at once.
+  /// setProfiles spread over the event loop, for a window that must stay responsive: the pitch chart now, the
+  /// roll chart 60 ms later (each takes ~20-30 ms to lay out and draw under software rendering; both at once
+  /// held the GUI thread ~60 ms). profiles() is `profiles` at once.
   void showProfiles(const std::vector<ProfileSeries>& profiles);
   /// True while the roll chart of a showProfiles waits for its turn.
   bool updating() const;
