@@ -280,6 +280,27 @@ TEST_F(ProfileChartTest, NewProfilesReachTheScreen) {
   EXPECT_GT(teal_top, 200) << "the new pitch line did not reach the screen";
   EXPECT_GT(teal_bottom, 200) << "the new roll line did not reach the screen";
   EXPECT_LT(old_top + old_bottom, 20) << "the old lines are still on the screen";
+
+  // The whole picture, axes and labels too, is what the widget draws now: a profile twice as long (new ticks
+  // and labels on the distance axes) shown as a live view shows it.
+  std::vector<TerrainProfileSample> longer = climb();
+  for (TerrainProfileSample s : climb()) {
+    s.distance_m += 12.1;
+    longer.push_back(s);
+  }
+  chart.showProfiles({ProfileSeries{"run", longer, false, kTeal}});
+  const QImage screen = onScreen().convertToFormat(QImage::Format_RGB32);
+  const QImage drawn = chart.grab().toImage().convertToFormat(QImage::Format_RGB32);
+  ASSERT_EQ(screen.size(), drawn.size());
+  int differ = 0;
+  for (int y = 0; y < screen.height(); ++y)
+    for (int x = 0; x < screen.width(); ++x) differ += screen.pixel(x, y) != drawn.pixel(x, y);
+  if (differ > 0) {
+    screen.save(QString::fromStdString((outputDir() / "profile_chart_screen.png").string()));
+    drawn.save(QString::fromStdString((outputDir() / "profile_chart_drawn.png").string()));
+  }
+  EXPECT_EQ(differ, 0) << "pixels on the screen unlike the widget's own drawing (profile_chart_screen.png, "
+                          "profile_chart_drawn.png)";
 }
 
 TEST_F(ProfileChartTest, EmptyChartRenders) {

@@ -14,6 +14,7 @@
 #include <QBuffer>
 #include <QByteArray>
 #include <QCoreApplication>
+#include <QEvent>
 #include <QFontMetricsF>
 #include <QGraphicsLayout>
 #include <QImage>
@@ -182,11 +183,23 @@ ProfileChart::ProfileChart(QWidget* parent) : QWidget(parent), impl_(std::make_u
     view->setViewportUpdateMode(QGraphicsView::NoViewportUpdate);
     layout->addWidget(view, stretch);
     impl_->views.push_back(view);
+    // A chart lays itself (and its legend) out in a posted event after a change; the view draws after that.
+    chart->installEventFilter(this);
+    chart->legend()->installEventFilter(this);
   }
   setProfiles({});
 }
 
 ProfileChart::~ProfileChart() = default;
+
+bool ProfileChart::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::LayoutRequest) {
+    // Before the layout runs: the update is posted for the next pass of the event loop, after it.
+    for (QChartView* view : impl_->views)
+      if (watched == view->chart() || watched == view->chart()->legend()) view->viewport()->update();
+  }
+  return QWidget::eventFilter(watched, event);
+}
 
 const std::vector<ProfileSeries>& ProfileChart::profiles() const { return impl_->profiles; }
 

@@ -55,6 +55,9 @@ class ProfileChart : public QWidget {
   /// empty size.
   [[nodiscard]] Status saveImage(const std::filesystem::path& png, QSize size) const;
 
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;
+
  private:
   void alignPlotAreas();
   struct Impl;
