@@ -32,6 +32,14 @@ target_link_libraries(fuzz_foxglove_client PRIVATE tilam::core nlohmann_json::nl
 target_link_options(fuzz_foxglove_client PRIVATE -fsanitize=fuzzer)
 list(APPEND TILAM_FUZZ_TARGETS foxglove_client)
 
+# lms200: the SICK LMS2xx telegram decoder of tilam::drivers (its protocol source only, like foxglove_client).
+add_executable(fuzz_lms200 fuzz_lms200.cpp ${PROJECT_SOURCE_DIR}/drivers/src/lms200/telegram.cpp)
+tilam_target_defaults(fuzz_lms200)
+target_include_directories(fuzz_lms200 PRIVATE ${PROJECT_SOURCE_DIR}/drivers/include)
+target_link_libraries(fuzz_lms200 PRIVATE tilam::core)
+target_link_options(fuzz_lms200 PRIVATE -fsanitize=fuzzer)
+list(APPEND TILAM_FUZZ_TARGETS lms200)
+
 add_custom_target(fuzz_targets)
 list(TRANSFORM TILAM_FUZZ_TARGETS PREPEND fuzz_ OUTPUT_VARIABLE fuzz_executables)
 add_dependencies(fuzz_targets ${fuzz_executables})
