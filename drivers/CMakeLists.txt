@@ -17,6 +17,7 @@ tilam_library(drivers SOURCES
   src/sim/replay.cpp
   src/sim/robot_on_terrain.cpp
   src/sim/simulator.cpp
+  src/sim/wheel_slip.cpp
   src/sim/world.cpp
   src/sim/world_generator.cpp
 )

@@ -34,6 +34,9 @@ void printText(const std::string& dir, const SessionSummary& s) {
     if (!m.source.scenario.empty()) std::cout << ", scenario " << m.source.scenario << ", seed " << m.source.seed;
     std::cout << "\n";
   }
+  if (m.source.conditions)
+    std::cout << "conditions    relief " << formatFixed(m.source.conditions->relief, 2) << " x the scenario's hills, "
+              << m.source.conditions->slip_model << " wheel slip\n";
   std::cout << "scans         " << s.num_scans << ", " << s.total_points << " points in all\n";
   for (const SessionScanSummary& scan : s.scans) {
     std::cout << "  " << std::setw(3) << std::setfill('0') << scan.index << std::setfill(' ') << "  t " << std::setw(7)
@@ -58,7 +61,10 @@ void printText(const std::string& dir, const SessionSummary& s) {
             << m.laser.beam_min_deg << ".." << m.laser.beam_max_deg << " deg step " << m.laser.beam_step_deg
             << ", turntable " << m.laser.turntable_min_deg << ".." << m.laser.turntable_max_deg << " deg step "
             << m.laser.turntable_step_deg << ", range " << m.laser.range_min_m << ".." << m.laser.range_max_m << " m\n"
-            << "imu           " << m.imu.model << " at " << m.imu.rate_hz << " Hz\n";
+            << "imu           " << m.imu.model << " at " << m.imu.rate_hz << " Hz\n"
+            << "odometry      " << m.odometry.model << " at " << m.odometry.rate_hz << " Hz, slip "
+            << formatFixed(100.0 * m.odometry.slip_fraction, 1) << " % (1 sigma), speed noise "
+            << formatFixed(m.odometry.speed_noise_m_s, 4) << " m/s\n";
 }
 
 void printJson(const std::string& dir, const SessionSummary& s) {
@@ -69,6 +75,13 @@ void printJson(const std::string& dir, const SessionSummary& s) {
   j["source"] = {{"generator", s.manifest.source.generator},
                  {"scenario", s.manifest.source.scenario},
                  {"seed", s.manifest.source.seed}};
+  if (s.manifest.source.conditions)
+    j["source"]["conditions"] = {{"relief", s.manifest.source.conditions->relief},
+                                 {"slip_model", s.manifest.source.conditions->slip_model}};
+  j["odometry"] = {{"model", s.manifest.odometry.model},
+                   {"rate_hz", s.manifest.odometry.rate_hz},
+                   {"slip_fraction", s.manifest.odometry.slip_fraction},
+                   {"speed_noise_m_s", s.manifest.odometry.speed_noise_m_s}};
   j["num_scans"] = s.num_scans;
   j["total_points"] = s.total_points;
   j["scans"] = nlohmann::json::array();

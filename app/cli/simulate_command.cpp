@@ -6,6 +6,7 @@
 
 #include "cli/commands.h"
 #include "cli/console.h"
+#include "tilam/core/format.h"
 #include "tilam/drivers/sim/simulator.h"
 #include "tilam/io/session_store.h"
 
@@ -18,6 +19,9 @@ struct SimulateOptions {
   std::string out;
   std::optional<double> scan_spacing_m;
   std::optional<double> noise_scale;
+  std::optional<double> slip;
+  std::optional<double> relief;
+  std::string slip_model = "constant";
   bool force = false;
 };
 
@@ -26,6 +30,10 @@ int runSimulate(const SimulateOptions& options) {
   if (!config) return fail("--scenario: " + config.message());
   if (options.scan_spacing_m) config->scan_spacing_m = *options.scan_spacing_m;
   if (options.noise_scale) config->noise_scale = *options.noise_scale;
+  if (options.slip) config->odometry.slip_fraction = *options.slip;
+  if (options.relief) config->world.relief = *options.relief;
+  if (Status s = sim::fromString(options.slip_model, config->slip_model); !s)
+    return fail("--slip-model: " + s.message());
   if (Status s = config->validate(); !s) return fail(s.message());
 
   Result<Session> session = [&] {
@@ -43,9 +51,11 @@ int runSimulate(const SimulateOptions& options) {
 
   std::size_t points = 0;
   for (const Scan& scan : session->scans) points += scan.cloud_L.size();
-  std::cout << "wrote " << options.out << ": scenario " << options.scenario << ", seed " << options.seed << ", "
-            << session->scans.size() << " scans, " << points << " points, " << session->imu.size() << " IMU samples, "
-            << session->markers.size() << " markers\n";
+  std::cout << "wrote " << options.out << ": scenario " << options.scenario << ", seed " << options.seed << ", slip "
+            << formatFixed(100.0 * session->manifest.odometry.slip_fraction, 1) << " % " << options.slip_model
+            << ", relief " << formatFixed(config->world.relief, 2) << ", " << session->scans.size() << " scans, "
+            << points << " points, " << session->imu.size() << " IMU samples, " << session->markers.size()
+            << " markers\n";
   return kExitOk;
 }
 
@@ -66,6 +76,18 @@ void addSimulateCommand(CLI::App& app, int& exit_code) {
                   "Distance driven between two scans, metres (default: the scenario's)");
   cmd->add_option("--noise-scale", options->noise_scale, "Multiplies every sensor noise (0 = noise-free, default: 1)")
       ->check(CLI::Range(0.0, 100.0));
+  cmd->add_option("--slip", options->slip,
+                  "Wheel slip of the encoders, 1 sigma as a fraction of the speed (a slowly varying Gauss-Markov\n"
+                  "process; default: the scenario's 0.03)")
+      ->check(CLI::Range(0.0, 0.5));
+  cmd->add_option("--relief", options->relief,
+                  "Scale the hills' slopes and heights by K (1: the scenario's; the incline plane stays)")
+      ->check(CLI::Range(0.0, 6.0));
+  cmd->add_option("--slip-model", options->slip_model,
+                  "constant: the slip above whatever the grade; slope: plus the slip the grade demands on soft\n"
+                  "ground (Janosi-Hanamoto law; a 10 deg climb slips --slip, descents skid)")
+      ->check(CLI::IsMember({"constant", "slope"}))
+      ->capture_default_str();
   cmd->add_flag("--force", options->force, "Replace the output directory if it already holds a session");
   cmd->callback([options, &exit_code] { exit_code = runSimulate(*options); });
 }

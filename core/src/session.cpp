@@ -61,6 +61,12 @@ Status SessionManifest::validate() const {
   TILAM_RETURN_IF_ERROR(imu.validate());
   TILAM_RETURN_IF_ERROR(odometry.validate());
   TILAM_RETURN_IF_ERROR(requireInRange("nominal_speed_m_s", nominal_speed_m_s, 0.0, 100.0));
+  if (source.conditions) {
+    TILAM_RETURN_IF_ERROR(requireInRange("source.conditions.relief", source.conditions->relief, 0.0, 100.0));
+    if (source.conditions->slip_model != "constant" && source.conditions->slip_model != "slope")
+      return Error("source.conditions.slip_model is '" + source.conditions->slip_model +
+                   "', expected constant or slope");
+  }
   for (std::size_t i = 0; i < planned_path_W.size(); ++i) {
     if (!planned_path_W[i].allFinite()) return Error("planned_path[" + std::to_string(i) + "] is not finite");
   }

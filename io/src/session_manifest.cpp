@@ -55,6 +55,9 @@ ordered_json toJson(const SessionManifest& m) {
       ordered_json{{"euler", kEulerConvention}, {"pitch", kPitchConvention}, {"frames", kFramesConvention}};
   j["source"] =
       ordered_json{{"generator", m.source.generator}, {"scenario", m.source.scenario}, {"seed", m.source.seed}};
+  if (m.source.conditions)
+    j["source"]["conditions"] =
+        ordered_json{{"relief", m.source.conditions->relief}, {"slip_model", m.source.conditions->slip_model}};
 
   ordered_json T = ordered_json::array();
   for (int r = 0; r < 4; ++r) {
@@ -168,10 +171,19 @@ Status readManifest(const JsonDocument& doc, SessionManifest& m) {
 
   auto source = top.object("source");
   if (!source) return source.error();
-  TILAM_RETURN_IF_ERROR(source->onlyKeys({"generator", "scenario", "seed"}));
+  TILAM_RETURN_IF_ERROR(source->onlyKeys({"generator", "scenario", "seed", "conditions"}));
   TILAM_RETURN_IF_ERROR(source->string("generator", m.source.generator));
   TILAM_RETURN_IF_ERROR(source->string("scenario", m.source.scenario));
   TILAM_RETURN_IF_ERROR(source->unsignedInteger("seed", m.source.seed));
+  if (source->member("conditions")) {
+    auto conditions = source->object("conditions");
+    if (!conditions) return conditions.error();
+    TILAM_RETURN_IF_ERROR(conditions->onlyKeys({"relief", "slip_model"}));
+    SimulatedConditions c;
+    TILAM_RETURN_IF_ERROR(conditions->number("relief", c.relief));
+    TILAM_RETURN_IF_ERROR(conditions->string("slip_model", c.slip_model));
+    m.source.conditions = c;
+  }
 
   auto robot = top.object("robot");
   if (!robot) return robot.error();

@@ -7,6 +7,7 @@ tilam_add_test(drivers_tests
     sim_laser_test.cpp
     sim_robot_test.cpp
     sim_simulator_test.cpp
+    sim_wheel_slip_test.cpp
     sim_world_test.cpp
   LIBS tilam::drivers TBB::tbb
   LABELS drivers)

@@ -117,7 +117,8 @@ inline Session makeSession(unsigned seed) {
   Session s;
   SessionManifest& m = s.manifest;
   m.name = "fixture-" + std::to_string(seed);
-  m.source = SessionSource{"io_tests", "unit", 0xFFFFFFFFFFFFFFF0ull + seed % 8};
+  m.source = SessionSource{"io_tests", "unit", 0xFFFFFFFFFFFFFFF0ull + seed % 8,
+                           SimulatedConditions{1.0 + 0.25 * (seed % 5), seed % 2 ? "slope" : "constant"}};
   m.robot.footprint_length_m = 0.2 + 0.01 * u(rng) + 0.05;
   m.robot.footprint_width_m = 0.41;
   m.robot.T_B_L = makeTransform(Eigen::Vector3d(0.1 + 0.01 * u(rng), 0.0, 0.45), EulerZYX{0.03, -0.02, 0.01});

@@ -55,6 +55,11 @@ void expectSameManifest(const SessionManifest& a, const SessionManifest& b) {
   EXPECT_EQ(a.source.generator, b.source.generator);
   EXPECT_EQ(a.source.scenario, b.source.scenario);
   EXPECT_EQ(a.source.seed, b.source.seed);
+  ASSERT_EQ(a.source.conditions.has_value(), b.source.conditions.has_value());
+  if (a.source.conditions) {
+    EXPECT_EQ(a.source.conditions->relief, b.source.conditions->relief);
+    EXPECT_EQ(a.source.conditions->slip_model, b.source.conditions->slip_model);
+  }
   EXPECT_EQ(a.robot.footprint_length_m, b.robot.footprint_length_m);
   EXPECT_EQ(a.robot.footprint_width_m, b.robot.footprint_width_m);
   EXPECT_EQ(a.robot.T_B_L.matrix(), b.robot.T_B_L.matrix());
@@ -379,6 +384,26 @@ TEST_F(SessionStore, MalformedTransformNamesRow) {
 TEST_F(SessionStore, UnknownKeyIsAnError) {
   const std::string message = manifestErrorAfter("\"footprint_width_m\"", "\"footprint_widht_m\"");
   EXPECT_HAS(message, at(lineOf(manifest_text_, "\"footprint_width_m\"")) + "unknown key 'footprint_widht_m' in robot");
+}
+
+TEST_F(SessionStore, UnknownSlipModelIsNamed) {
+  const std::string message = manifestErrorAfter("\"slip_model\": \"", "\"slip_model\": \"sand-");
+  EXPECT_HAS(message, "source.conditions.slip_model is 'sand-");
+  EXPECT_HAS(message, "expected constant or slope");
+}
+
+TEST_F(SessionStore, SessionsWithoutSimulatedConditionsRead) {
+  // Real sessions, and those written before the conditions were recorded, have none.
+  const std::size_t from = manifest_text_.rfind(',', manifest_text_.find("\"conditions\""));
+  ASSERT_NE(from, std::string::npos) << manifest_text_;
+  const std::size_t to = manifest_text_.find('}', from);
+  std::string text = manifest_text_;
+  text.erase(from, to + 1 - from);
+  writeText(manifest_path_, text);
+  auto m = readSessionManifest(dir_);
+  ASSERT_TRUE(m) << m.message();
+  EXPECT_FALSE(m->source.conditions);
+  EXPECT_EQ(m->source.scenario, "unit");
 }
 
 TEST_F(SessionStore, DuplicateKeyIsAnError) {

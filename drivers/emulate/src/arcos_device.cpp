@@ -192,17 +192,22 @@ std::vector<std::uint8_t> ArcosDevice::sip(double t_s) {
   const double phi = std::exp(-dt / c.slip_correlation_time_s);
   slip_ = phi * slip_ + slip_sigma * std::sqrt(1.0 - phi * phi) * normal_(rng_);
   const double speed_noise = c.odometry.speed_noise_m_s * c.noise_scale * normal_(rng_);
+  // The grade's slip on soft ground, for the slope model (wheel_slip.h), at the climb angle of x_B.
+  const double grade_slip =
+      c.slip_model == sim::SlipModel::Slope
+          ? sim::slopeSlip(c.slope_slip, std::asin(std::clamp(T_W_B.linear()(2, 0), -1.0, 1.0)), slip_sigma)
+          : 0.0;
 
-  // The encoders count the wheels' turning: the distance over ground times (1 + slip), along the heading
+  // The encoders count the wheels' turning: the distance over ground under the slip, along the heading
   // (midpoint rule over the cycle).
-  const double d_mm = d_ground_m * (1.0 + slip_) * 1000.0;
+  const double d_mm = sim::encoderSpeed(d_ground_m, grade_slip, slip_) * 1000.0;
   const double mid = theta_rad_ + d_yaw / 2.0;
   x_mm_ += d_mm * std::cos(mid);
   y_mm_ += d_mm * std::sin(mid);
   theta_rad_ = wrapPi(theta_rad_ + d_yaw);
 
   // The wheel speeds: the forward speed (exactly 0 while standing) split by the yaw rate, DiffConvFactor's way.
-  const double v_reported = v > 0.0 ? v * (1.0 + slip_) + speed_noise : 0.0;
+  const double v_reported = v > 0.0 ? sim::encoderSpeed(v, grade_slip, slip_) + speed_noise : 0.0;
   const double omega = dt > 0.0 ? d_yaw / dt : 0.0;
   const double forward_units = v_reported * 1000.0 / f.vel_conv_mm_s;
   const double half_diff_units = omega / (f.vel_conv_mm_s * f.diff_conv_rad_per_mm);

@@ -125,6 +125,7 @@ Status SimulatorConfig::validate() const {
   TILAM_RETURN_IF_ERROR(requireRange("laser_dropout_probability", laser_dropout_probability, 0.0, 1.0));
   TILAM_RETURN_IF_ERROR(requireRange("laser_intensity_noise", laser_intensity_noise, 0.0, 255.0));
   TILAM_RETURN_IF_ERROR(requirePositive("slip_correlation_time_s", slip_correlation_time_s, 1e6));
+  TILAM_RETURN_IF_ERROR(slope_slip.validate());
   // The driven path must stay a regular curve: |d kappa| < 1/2 and |d'| < 1/2.
   const double max_curvature = PlannedPath(path_length_m, 0.0, path_turn_deg * kDegToRad).maxCurvature();
   const double max_deviation_slope =
@@ -313,6 +314,7 @@ Result<Session> Simulator::run(const ProgressCallback& progress) const {
   m.source.generator = "tilam simulate";
   m.source.scenario = c.scenario;
   m.source.seed = c.seed;
+  m.source.conditions = SimulatedConditions{c.world.relief, toString(c.slip_model)};
   m.robot = c.robot;
   m.laser = laser;
   m.imu = imu;
@@ -353,7 +355,8 @@ Result<Session> Simulator::run(const ProgressCallback& progress) const {
     session.imu.push_back(sample);
   }
 
-  // Encoders: true speed times (1 + slip), slip a first-order Gauss-Markov process; exactly 0 when standing.
+  // Encoders: true speed times (1 + slip), slip a first-order Gauss-Markov process, under the grade's slip for
+  // the slope model; exactly 0 when standing.
   const double odo_dt = 1.0 / odometry.rate_hz;
   const auto odo_ticks = static_cast<std::size_t>(std::floor(end_time_s_ * odometry.rate_hz + 1e-9));
   const detail::CounterNoise slip_noise(c.seed, detail::Stream::OdometrySlip);
@@ -365,7 +368,13 @@ Result<Session> Simulator::run(const ProgressCallback& progress) const {
     const double t = static_cast<double>(j) / odometry.rate_hz;
     if (j > 0) slip = phi * slip + odometry.slip_fraction * std::sqrt(1.0 - phi * phi) * slip_noise.gaussian(j);
     const double v = trueSpeed(t);
-    const double reported = v > 0.0 ? v * (1.0 + slip) + odometry.speed_noise_m_s * speed_noise.gaussian(j) : 0.0;
+    double grade_slip = 0.0;
+    if (c.slip_model == SlipModel::Slope && v > 0.0) {
+      const double climb = std::asin(std::clamp(truePose(t).linear()(2, 0), -1.0, 1.0));  // x_B's rise
+      grade_slip = slopeSlip(c.slope_slip, climb, odometry.slip_fraction);
+    }
+    const double reported =
+        v > 0.0 ? encoderSpeed(v, grade_slip, slip) + odometry.speed_noise_m_s * speed_noise.gaussian(j) : 0.0;
     session.odometry.push_back({t, reported});
   }
 

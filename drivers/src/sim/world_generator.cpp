@@ -71,6 +71,7 @@ Status WorldConfig::validate() const {
   TILAM_RETURN_IF_ERROR(requireRange("incline_azimuth_deg", incline_azimuth_deg, -360.0, 360.0));
   TILAM_RETURN_IF_ERROR(requireCount("num_hills", num_hills, 0, 100));
   TILAM_RETURN_IF_ERROR(requireRange("hill_slope_deg", hill_slope_deg, 0.0, 30.0));
+  TILAM_RETURN_IF_ERROR(requireRange("relief", relief, 0.0, 10.0));
   TILAM_RETURN_IF_ERROR(requireRange("hill_sigma_min_m", hill_sigma_min_m, 0.1, 1000.0));
   TILAM_RETURN_IF_ERROR(requireRange("hill_sigma_max_m", hill_sigma_max_m, hill_sigma_min_m, 1000.0));
   TILAM_RETURN_IF_ERROR(requireRange("grass_amplitude_m", grass_amplitude_m, 0.0, 0.2));
@@ -132,7 +133,7 @@ Result<World> generateWorld(const WorldConfig& config, std::uint64_t seed, const
       for (double y = tree_area.min.y(); y <= tree_area.max.y(); y += kGrid_m)
         max_slope = std::max(max_slope, unscaled.smoothGradient(x, y).norm());
     if (max_slope > 0.0) {
-      const double scale = std::tan(config.hill_slope_deg * kDegToRad) / max_slope;
+      const double scale = config.relief * std::tan(config.hill_slope_deg * kDegToRad) / max_slope;
       for (GaussianHill& hill : hills) hill.height_m *= scale;
     } else {
       hills.clear();

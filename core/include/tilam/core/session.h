@@ -70,11 +70,20 @@ struct ScanRecord {
   std::size_t num_points = 0;
 };
 
+/// The conditions a simulated session was made under beyond its scenario (tilam simulate --relief,
+/// --slip-model; the slip's 1 sigma is odometry.slip_fraction). The pipeline never reads them: they describe the
+/// world, which a robot does not know.
+struct SimulatedConditions {
+  double relief = 1.0;                  ///< the hills' slopes (and heights) relative to the scenario's
+  std::string slip_model = "constant";  ///< "constant" or "slope" (wheel slip growing with the grade)
+};
+
 /// Where the session came from.
 struct SessionSource {
-  std::string generator;   ///< e.g. "tilam simulate 0.1.0" or "tilam-robot 0.1.0"
-  std::string scenario;    ///< simulator scenario name, empty for real data
-  std::uint64_t seed = 0;  ///< simulator seed
+  std::string generator;                          ///< e.g. "tilam simulate 0.1.0" or "tilam-robot 0.1.0"
+  std::string scenario;                           ///< simulator scenario name, empty for real data
+  std::uint64_t seed = 0;                         ///< simulator seed
+  std::optional<SimulatedConditions> conditions;  ///< simulated sessions only
 };
 
 /// Everything in session.json.

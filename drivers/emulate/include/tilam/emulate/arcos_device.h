@@ -7,9 +7,10 @@
 // deceleration) when the client sent nothing for watchdog_s, and resumes the setpoint when it talks again.
 //
 // The SIPs carry what the wheel encoders of the world's robot would count: L VEL and R VEL are the world's
-// speed times (1 + slip) plus white noise (the scenario's OdometrySensor scaled by noise_scale; slip a
-// Gauss-Markov process as in the simulator), split by the yaw rate; XPOS and YPOS integrate the distance over
-// ground times (1 + slip) along the heading, THPOS is the world's yaw since OPEN. What it does not model is in
+// speed under the slip plus white noise (the scenario's OdometrySensor scaled by noise_scale; the slip a
+// Gauss-Markov process as in the simulator, plus the grade's slip under the slope model of wheel_slip.h), split
+// by the yaw rate; XPOS and YPOS integrate the distance over ground under the same slip along the heading, THPOS
+// is the world's yaw since OPEN. What it does not model is in
 // docs/devices.md §Pioneer ARCOS driver and emulator.
 
 #include <cstdint>

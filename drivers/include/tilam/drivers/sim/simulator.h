@@ -25,7 +25,8 @@
 //     + white noise.
 //   * Encoders at odometry.rate_hz: the true forward speed at t_j times (1 + slip) + white noise, slip a
 //     first-order Gauss-Markov process (stationary sigma slip_fraction, time constant
-//     slip_correlation_time_s); exactly 0 while the robot stands.
+//     slip_correlation_time_s); with slip_model Slope also the grade's slip of wheel_slip.h at the true pose's
+//     climb angle; exactly 0 while the robot stands.
 //   * Laser: simulateScan (laser.h) at each stop, from T_W_B * T_B_L, seeded with (seed, scan index).
 
 #include <cstdint>
@@ -40,6 +41,7 @@
 #include "tilam/core/robot.h"
 #include "tilam/core/session.h"
 #include "tilam/drivers/sim/path.h"
+#include "tilam/drivers/sim/wheel_slip.h"
 #include "tilam/drivers/sim/world.h"
 #include "tilam/drivers/sim/world_generator.h"
 
@@ -75,10 +77,12 @@ struct SimulatorConfig {
   LaserSensor laser;
   ImuSensor imu;
   OdometrySensor odometry;
-  double noise_scale = 1.0;                  ///< multiplies every sensor noise sigma (0: noise-free)
-  double laser_dropout_probability = 0.002;  ///< chance a beam with a return reports none (not scaled)
-  double laser_intensity_noise = 3.0;        ///< 1-sigma intensity noise, sensor units
-  double slip_correlation_time_s = 20.0;     ///< time constant of the Gauss-Markov wheel slip
+  double noise_scale = 1.0;                    ///< multiplies every sensor noise sigma (0: noise-free)
+  double laser_dropout_probability = 0.002;    ///< chance a beam with a return reports none (not scaled)
+  double laser_intensity_noise = 3.0;          ///< 1-sigma intensity noise, sensor units
+  double slip_correlation_time_s = 20.0;       ///< time constant of the Gauss-Markov wheel slip
+  SlipModel slip_model = SlipModel::Constant;  ///< Slope: the slip also grows with the grade (wheel_slip.h)
+  SlopeSlipLaw slope_slip;                     ///< the soil of SlipModel::Slope
 
   /// What is wrong with the config, naming the field; ok when valid.
   [[nodiscard]] Status validate() const;

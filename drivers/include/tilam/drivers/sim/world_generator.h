@@ -21,6 +21,10 @@ struct WorldConfig {
   /// Largest slope the hills add to the plane over the tree area (the gradients are vector sums, so the
   /// total slope there stays within incline_deg -/+ about hill_slope_deg). 0: no hills.
   double hill_slope_deg = 4.5;
+  /// Multiplies the hills' heights after that scaling (`tilam simulate --relief`): K times the hills' slopes
+  /// and so K times the change of the inclination along the path, the terrain's information on position. The
+  /// plane's incline, which tells nothing of position, stays.
+  double relief = 1.0;
   double hill_sigma_min_m = 2.5;  ///< Gaussian width range of the hills
   double hill_sigma_max_m = 5.0;
   /// Bound of |grass height| (metres); the grass RMS is grass_amplitude_m / sqrt(2 num_grass_waves). 0: none.
