@@ -1,4 +1,5 @@
 // tilam process / tilam compare: the TILAM pipeline and its baselines over recorded sessions.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -68,7 +69,8 @@ Result<Session> loadSession(const std::string& dir) {
   return session;
 }
 
-// One run: pipeline, report (with Table 3 for TILAM when asked), results written.
+// One run: pipeline, report (with Table 3 for TILAM when asked), results written. Errors do not name the session
+// or the run: process puts them in its message, compare in the run's row.
 struct RunOutput {
   ProcessReport report;
   std::string results_dir;
@@ -81,7 +83,7 @@ Result<RunOutput> runOne(const std::string& session_dir, const Session& session,
     ProgressBar bar(variant);
     return runPipeline(session, settings, bar.callback());
   }();
-  if (!result) return result.error().withContext(session_dir + ": " + variant);
+  if (!result) return result.error();
   ProcessReport report = makeReport(session, *result);
   if (convergence && settings.method == LocalizationMethod::Tilam && settings.terrain_update &&
       settings.initial_position_error_m.isZero()) {
@@ -90,7 +92,7 @@ Result<RunOutput> runOne(const std::string& session_dir, const Session& session,
     ProgressBar bar(variant + " convergence");
     Result<std::vector<ConvergenceRow>> rows =
         convergenceStudy(session, settings, *result, errors, o.convergence_threshold_m, bar.callback());
-    if (!rows) return rows.error().withContext(session_dir + ": " + variant);
+    if (!rows) return rows.error();
     report.convergence = std::move(rows).value();
   }
   RunOutput out;
@@ -118,7 +120,7 @@ int runProcess(const ProcessOptions& o) {
   Result<Session> session = loadSession(o.session);
   if (!session) return fail(session.message());
   Result<RunOutput> run = runOne(o.session, *session, *settings, o.pipeline, !o.pipeline.no_convergence);
-  if (!run) return fail(run.message());
+  if (!run) return fail(run.error().withContext(o.session + ": " + runVariantName(*settings)).message());
   if (!o.out.empty()) {
     // --out copies the report elsewhere as well (the results directory is always written).
     if (Status s = writeFileAtomically(o.out, formatReportJson(run->report)); !s) return fail(s.message());
@@ -140,10 +142,35 @@ int runProcess(const ProcessOptions& o) {
 // ---------------------------------------------------------------------------------------------------------
 // compare
 
+// One run of one session: its report, or why it failed (a session that cannot be read fails every run).
 struct Row {
   std::string session;
-  ProcessReport report;
+  std::string variant;
+  std::optional<ProcessReport> report;
+  std::string error;  ///< when there is no report
 };
+
+// A method's own run, not one of its ablations.
+bool isMethod(const std::string& variant) {
+  return variant == "tilam" || variant == "icp-slam" || variant == "odometry";
+}
+
+// Free text in a table cell: a '|' would end the cell and a line break the table.
+std::string markdownCell(const std::string& text) {
+  std::string cell;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (c == '|') {
+      cell += "\\|";
+    } else if (c == '\n' || c == '\r') {
+      cell += "<br>";
+      if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+    } else {
+      cell += c;
+    }
+  }
+  return cell;
+}
 
 std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<std::string>& variants) {
   std::string md =
@@ -151,9 +178,14 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
       "mean z | ATE RMSE (m) | localization (s) | matching (s) | total (s) |\n";
   md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const Row& row : rows) {
-    const ProcessReport& r = row.report;
-    md += "| " + row.session + " | " + r.variant + " | " + std::to_string(r.num_scans_used) + " | " +
-          std::to_string(r.num_icp_accepted) + "/" + std::to_string(r.num_icp_matches) + " | ";
+    md += "| " + markdownCell(row.session) + " | " + row.variant + " | ";
+    if (!row.report) {
+      md += "failed: " + markdownCell(row.error) + " | | | | | | | | | | | |\n";
+      continue;
+    }
+    const ProcessReport& r = *row.report;
+    md += std::to_string(r.num_scans_used) + " | " + std::to_string(r.num_icp_accepted) + "/" +
+          std::to_string(r.num_icp_matches) + " | ";
     if (r.markers) {
       const MarkerErrors& m = *r.markers;
       md += formatFixed(m.d.mean_m, 4) + " | " + formatFixed(m.d.variance_m2, 5) + " | " +
@@ -166,38 +198,43 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
           formatFixed(r.timing.localization_total_s, 4) + " | " + formatFixed(r.timing.matching_total_s, 4) + " | " +
           formatFixed(r.timing.total_s, 4) + " |\n";
   }
-  // Means over the sessions (the paper averages five trials).
+  // Means over the sessions (the paper averages five trials), of the runs that succeeded.
   std::size_t num_sessions = 0;
   for (std::size_t i = 0; i < rows.size(); ++i)
     if (i == 0 || rows[i].session != rows[i - 1].session) ++num_sessions;
   if (num_sessions > 1) {
     md += "\nMean over " + std::to_string(num_sessions) + " sessions:\n\n";
-    md += "| run | mean d (m) | var d (m²) | mean x | mean y | mean z | ICP matches | total (s) | best on |\n";
-    md += "|---|---|---|---|---|---|---|---|---|\n";
+    md += "| run | mean d (m) | var d (m²) | mean x | mean y | mean z | ICP matches | total (s) | best on | failed |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|\n";
     for (const std::string& v : variants) {
       double d = 0, var = 0, x = 0, y = 0, z = 0, total = 0, matches = 0;
-      int n = 0, best = 0;
+      int n = 0, best = 0, failed = 0;
       for (const Row& row : rows) {
-        if (row.report.variant != v || !row.report.markers) continue;
-        const MarkerErrors& m = *row.report.markers;
+        if (row.variant != v) continue;
+        if (!row.report) ++failed;
+        if (!row.report || !row.report->markers) continue;
+        const MarkerErrors& m = *row.report->markers;
         d += m.d.mean_m, var += m.d.variance_m2, x += m.x.mean_m, y += m.y.mean_m, z += m.z.mean_m;
-        total += row.report.timing.total_s;
-        matches += static_cast<double>(row.report.num_icp_matches);
+        total += row.report->timing.total_s;
+        matches += static_cast<double>(row.report->num_icp_matches);
         ++n;
         // Best among the three methods of the same session (ablations do not compete).
         bool is_best = true;
         for (const Row& other : rows)
-          if (other.session == row.session && other.report.markers && other.report.variant != v &&
-              (other.report.variant == "tilam" || other.report.variant == "icp-slam" ||
-               other.report.variant == "odometry") &&
-              other.report.markers->d.mean_m < m.d.mean_m)
+          if (other.session == row.session && other.report && other.report->markers && other.variant != v &&
+              isMethod(other.variant) && other.report->markers->d.mean_m < m.d.mean_m)
             is_best = false;
         if (is_best) ++best;
       }
-      if (n == 0) continue;
-      md += "| " + v + " | " + formatFixed(d / n, 4) + " | " + formatFixed(var / n, 5) + " | " + formatFixed(x / n, 4) +
-            " | " + formatFixed(y / n, 4) + " | " + formatFixed(z / n, 4) + " | " + formatFixed(matches / n, 1) +
-            " | " + formatFixed(total / n, 4) + " | " + std::to_string(best) + " of " + std::to_string(n) + " |\n";
+      if (n == 0 && failed == 0) continue;
+      md += "| " + v + " | ";
+      if (n > 0)
+        md += formatFixed(d / n, 4) + " | " + formatFixed(var / n, 5) + " | " + formatFixed(x / n, 4) + " | " +
+              formatFixed(y / n, 4) + " | " + formatFixed(z / n, 4) + " | " + formatFixed(matches / n, 1) + " | " +
+              formatFixed(total / n, 4) + " | " + std::to_string(best) + " of " + std::to_string(n) + " | ";
+      else
+        md += "| | | | | | | | ";
+      md += std::to_string(failed) + " |\n";
     }
   }
   return md;
@@ -206,17 +243,18 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
 std::string convergenceMarkdown(const std::vector<Row>& rows) {
   std::string md;
   for (const Row& row : rows) {
-    if (row.report.convergence.empty()) continue;
+    if (!row.report || row.report->convergence.empty()) continue;
+    const std::vector<ConvergenceRow>& convergence = row.report->convergence;
     if (md.empty()) {
       md = "\nTable 3 (TILAM, convergence period from the start of the motion, threshold " +
-           formatFixed(row.report.convergence[0].threshold_m, 3) + " m):\n\n| session |";
-      for (const ConvergenceRow& c : row.report.convergence) md += " " + formatFixed(c.initial_error_m.x(), 2) + " m |";
+           formatFixed(convergence[0].threshold_m, 3) + " m):\n\n| session |";
+      for (const ConvergenceRow& c : convergence) md += " " + formatFixed(c.initial_error_m.x(), 2) + " m |";
       md += "\n|---|";
-      for (std::size_t i = 0; i < row.report.convergence.size(); ++i) md += "---|";
+      for (std::size_t i = 0; i < convergence.size(); ++i) md += "---|";
       md += "\n";
     }
-    md += "| " + row.session + " |";
-    for (const ConvergenceRow& c : row.report.convergence)
+    md += "| " + markdownCell(row.session) + " |";
+    for (const ConvergenceRow& c : convergence)
       md += " " + (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) + " s" : std::string("no")) + " |";
     md += "\n";
   }
@@ -224,37 +262,62 @@ std::string convergenceMarkdown(const std::vector<Row>& rows) {
   return md;
 }
 
+// Every run's report; a failed run as {"session", "variant", "failed": true, "error"}, its session named by the
+// directory (an unread session has no name). Each entry has "session_dir" too: the reports' "session" is the
+// manifest's name, which does not tell copies of one session apart nor match a failed entry.
+nlohmann::json comparisonJson(const std::vector<Row>& rows) {
+  nlohmann::json all = nlohmann::json::array();
+  for (const Row& row : rows) {
+    nlohmann::json entry =
+        row.report ? nlohmann::json::parse(formatReportJson(*row.report))
+                   : nlohmann::json{
+                         {"session", row.session}, {"variant", row.variant}, {"failed", true}, {"error", row.error}};
+    entry["session_dir"] = row.session;
+    all.push_back(std::move(entry));
+  }
+  return all;
+}
+
 int runCompare(const CompareOptions& o) {
-  std::vector<std::pair<std::string, PipelineSettings>> runs;
+  std::vector<PipelineSettings> runs;
   for (const std::string& method : o.methods) {
     Result<PipelineSettings> s = pipelineSettings(o.pipeline, method);
     if (!s) return fail(s.message());
-    runs.emplace_back(method, *s);
+    runs.push_back(*s);
     if (o.ablations && s->method == LocalizationMethod::Tilam) {
       PipelineSettings no_terrain = *s;
       no_terrain.terrain_update = false;
-      runs.emplace_back(method, no_terrain);
+      runs.push_back(no_terrain);
       PipelineSettings other = *s;
       other.terrain = s->terrain == TerrainModelKind::Surface ? TerrainModelKind::Paper : TerrainModelKind::Surface;
-      runs.emplace_back(method, other);
+      runs.push_back(other);
     }
   }
   std::vector<std::string> variants;
-  for (const auto& run : runs) variants.push_back(runVariantName(run.second));
+  for (const PipelineSettings& run : runs) variants.push_back(runVariantName(run));
 
+  // A failed run or session does not stop the comparison: the others are still worth having (one ablation of one
+  // seed can fail where the rest run).
   std::vector<Row> rows;
-  nlohmann::json all = nlohmann::json::array();
   for (const std::string& dir : o.sessions) {
     Result<Session> session = loadSession(dir);
-    if (!session) return fail(session.message());
-    for (const auto& run : runs) {
-      const bool convergence = !o.pipeline.no_convergence && run.second.method == LocalizationMethod::Tilam &&
-                               run.second.terrain_update && run.second.terrain == TerrainModelKind::Surface;
-      Result<RunOutput> out = runOne(dir, *session, run.second, o.pipeline, convergence);
-      if (!out) return fail(out.message());
+    if (!session) {
+      std::cerr << "  " << dir << ": not read, its runs fail: " << session.message() << "\n";
+      for (const std::string& v : variants) rows.push_back({dir, v, std::nullopt, session.message()});
+      continue;
+    }
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      const PipelineSettings& run = runs[i];
+      const bool convergence = !o.pipeline.no_convergence && run.method == LocalizationMethod::Tilam &&
+                               run.terrain_update && run.terrain == TerrainModelKind::Surface;
+      Result<RunOutput> out = runOne(dir, *session, run, o.pipeline, convergence);
+      if (!out) {
+        std::cerr << "  " << dir << ": " << variants[i] << " failed: " << out.message() << "\n";
+        rows.push_back({dir, variants[i], std::nullopt, out.message()});
+        continue;
+      }
       std::cerr << "  " << dir << ": " << summaryLine(out->report) << "\n";
-      all.push_back(nlohmann::json::parse(formatReportJson(out->report)));
-      rows.push_back({dir, std::move(out->report)});
+      rows.push_back({dir, variants[i], std::move(out->report), {}});
     }
   }
   const std::string md = comparisonMarkdown(rows, variants) + convergenceMarkdown(rows);
@@ -263,8 +326,14 @@ int runCompare(const CompareOptions& o) {
     if (Status s = writeFileAtomically(o.markdown_out, md); !s) return fail(s.message());
   }
   if (!o.json_out.empty()) {
-    if (Status s = writeFileAtomically(o.json_out, all.dump(2) + "\n"); !s) return fail(s.message());
+    if (Status s = writeFileAtomically(o.json_out, comparisonJson(rows).dump(2) + "\n"); !s) return fail(s.message());
   }
+  const auto failed = [](const Row& row) { return !row.report; };
+  const auto first_failed = std::find_if(rows.begin(), rows.end(), failed);
+  if (first_failed != rows.end())
+    return fail("compare: " + std::to_string(std::count_if(rows.begin(), rows.end(), failed)) + " of " +
+                std::to_string(rows.size()) + " runs failed (the first: " + first_failed->session + ": " +
+                first_failed->variant + ": " + first_failed->error + ")");
   return kExitOk;
 }
 

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +30,7 @@ namespace fs = std::filesystem;
 
 using tilam::test::caseDir;
 using tilam::test::CommandRun;
+using tilam::test::quoted;
 using tilam::test::scratch;
 using tilam::test::slurp;
 
@@ -564,6 +566,156 @@ TEST_F(SimulatedSession, CompareRunsTheMethodsSideBySideWithTableThree) {
   EXPECT_DOUBLE_EQ(report["table3_convergence"][0]["initial_error_m"][0].get<double>(), 0.2);
 }
 
+// The cells of a Markdown table row, trimmed; an escaped '|' stays in its cell.
+std::vector<std::string> markdownCells(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    if (line[i] == '\\' && i + 1 < line.size() && line[i + 1] == '|') {
+      cell += "\\|";
+      ++i;
+    } else if (line[i] == '|') {
+      cells.push_back(cell);
+      cell.clear();
+    } else {
+      cell += line[i];
+    }
+  }
+  for (std::string& c : cells) {
+    c.erase(0, c.find_first_not_of(' '));
+    c.erase(c.find_last_not_of(' ') + 1);
+  }
+  if (!cells.empty()) cells.erase(cells.begin());  // before the first '|'
+  return cells;
+}
+
+// The cells of the first row of `md` whose first cells are `first`, or nothing.
+std::vector<std::string> markdownRow(const std::string& md, const std::vector<std::string>& first) {
+  std::istringstream lines(md);
+  for (std::string line; std::getline(lines, line);) {
+    const std::vector<std::string> cells = markdownCells(line);
+    if (cells.size() >= first.size() && std::equal(first.begin(), first.end(), cells.begin())) return cells;
+  }
+  return {};
+}
+
+bool isNumber(const std::string& text) {
+  char* end = nullptr;
+  std::strtod(text.c_str(), &end);
+  return !text.empty() && *end == '\0';
+}
+
+std::string markdownEscaped(std::string text) {
+  for (std::size_t i = text.find('|'); i != std::string::npos; i = text.find('|', i + 2)) text.insert(i, "\\");
+  return text;
+}
+
+TEST_F(SimulatedSession, CompareGoesOnPastSessionsThatCannotBeRead) {
+  const fs::path good = copy("compare-good"), damaged = copy("compare-damaged");
+  truncateFile(damaged / "scans" / "002.pcd", 0.5);
+  const fs::path missing = scratch("compare-missing") / "no|such";  // its name must not break the table
+  const fs::path out = scratch("compare-partial");
+  CommandRun r = tilam("compare " + quoted(good) + " " + quoted(damaged) + " " + quoted(missing) +
+                       " --no-ablations --convergence-errors 0.2 --markdown " + quoted(out / "compare.md") +
+                       " --json " + quoted(out / "compare.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("6 of 9 runs failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("002.pcd"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "compare.md"), r.out);
+
+  const std::string missing_cell = markdownEscaped(missing.string());
+  for (const std::string method : {"tilam", "icp-slam", "odometry"}) {
+    const std::vector<std::string> ok = markdownRow(r.out, {good.string(), method});
+    ASSERT_EQ(ok.size(), 14u) << method << "\n" << r.out;
+    EXPECT_TRUE(isNumber(ok[4])) << "mean d of " << method << ": " << ok[4];
+    const std::vector<std::string> truncated = markdownRow(r.out, {damaged.string(), method});
+    ASSERT_EQ(truncated.size(), 14u) << method << "\n" << r.out;
+    EXPECT_EQ(truncated[2].rfind("failed: ", 0), 0u) << truncated[2];
+    EXPECT_NE(truncated[2].find("002.pcd"), std::string::npos) << truncated[2];
+    const std::vector<std::string> absent = markdownRow(r.out, {missing_cell, method});
+    ASSERT_EQ(absent.size(), 14u) << method << "\n" << r.out;
+    EXPECT_NE(absent[2].find(missing_cell), std::string::npos) << absent[2];
+    // The mean is the good session's run, and says that two runs of the method failed.
+    const std::vector<std::string> mean = markdownRow(r.out, {method});
+    ASSERT_EQ(mean.size(), 10u) << method << "\n" << r.out;
+    EXPECT_EQ(mean[1], ok[4]) << method;
+    EXPECT_EQ(mean[9], "2") << method;
+  }
+  const std::string table3 = r.out.substr(std::min(r.out.find("Table 3"), r.out.size()));
+  EXPECT_NE(table3.find("| " + good.string() + " | "), std::string::npos) << r.out;
+  EXPECT_EQ(table3.find(damaged.string()), std::string::npos) << r.out;
+
+  const nlohmann::json all = nlohmann::json::parse(slurp(out / "compare.json"));
+  ASSERT_TRUE(all.is_array());
+  ASSERT_EQ(all.size(), 9u);
+  std::size_t reports = 0, failed = 0;
+  for (const nlohmann::json& entry : all) {
+    if (entry.value("failed", false)) {
+      ++failed;
+      const std::string session = entry.value("session", "");
+      EXPECT_TRUE(session == damaged.string() || session == missing.string()) << entry.dump();
+      EXPECT_FALSE(entry.value("variant", "").empty()) << entry.dump();
+      if (session == damaged.string()) {
+        EXPECT_NE(entry.value("error", "").find("002.pcd"), std::string::npos) << entry.dump();
+      }
+    } else {
+      ++reports;
+      EXPECT_EQ(entry.value("session_dir", ""), good.string()) << entry.value("variant", "");
+      EXPECT_EQ(entry["table1_marker_errors"]["scored"], 12) << entry.value("variant", "");
+    }
+  }
+  EXPECT_EQ(reports, 3u);
+  EXPECT_EQ(failed, 6u);
+  EXPECT_TRUE(fs::exists(good / "results" / "odometry" / "report.json"));
+}
+
+TEST_F(SimulatedSession, CompareReportsTheOneRunThatFailedAndKeepsTheSessionsOthers) {
+  // Only the paper's terrain model follows the planned path: 1 km off the ground it finds no triangles, and the
+  // --terrain paper ablation fails where every other run of the session works.
+  const fs::path good = copy("compare-good"), off_path = copy("compare-off-path");
+  nlohmann::json manifest = nlohmann::json::parse(slurp(off_path / "session.json"));
+  for (nlohmann::json& point : manifest["planned_path_W"]) point[1] = point[1].get<double>() + 1000.0;
+  std::ofstream(off_path / "session.json", std::ios::binary) << manifest.dump(2);
+  const fs::path out = scratch("compare-one-failed");
+  CommandRun r = tilam("compare " + quoted(good) + " " + quoted(off_path) +
+                       " --methods tilam --no-convergence --json " + quoted(out / "compare.json"));
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("1 of 6 runs failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tilam-paper-terrain failed"), std::string::npos) << r.err;
+
+  const std::vector<std::string> paper = markdownRow(r.out, {off_path.string(), "tilam-paper-terrain"});
+  ASSERT_EQ(paper.size(), 14u) << r.out;
+  EXPECT_EQ(paper[2].rfind("failed: ", 0), 0u) << paper[2];
+  EXPECT_NE(paper[2].find("triangles"), std::string::npos) << paper[2];
+  for (const std::string variant : {"tilam", "tilam-no-terrain-update"}) {
+    const std::vector<std::string> ok = markdownRow(r.out, {off_path.string(), variant});
+    ASSERT_EQ(ok.size(), 14u) << variant << "\n" << r.out;
+    EXPECT_TRUE(isNumber(ok[4])) << variant << ": " << ok[4];
+    const std::vector<std::string> mean = markdownRow(r.out, {variant});
+    ASSERT_EQ(mean.size(), 10u) << variant << "\n" << r.out;
+    EXPECT_EQ(mean[9], "0") << variant;
+  }
+  // The ablation's mean is its one successful run.
+  const std::vector<std::string> mean = markdownRow(r.out, {"tilam-paper-terrain"});
+  ASSERT_EQ(mean.size(), 10u) << r.out;
+  EXPECT_EQ(mean[1], markdownRow(r.out, {good.string(), "tilam-paper-terrain"}).at(4));
+  EXPECT_EQ(mean[8].substr(mean[8].size() - 4), "of 1") << mean[8];
+  EXPECT_EQ(mean[9], "1");
+
+  const nlohmann::json all = nlohmann::json::parse(slurp(out / "compare.json"));
+  ASSERT_EQ(all.size(), 6u);
+  std::size_t failed = 0;
+  for (const nlohmann::json& entry : all) {
+    if (!entry.value("failed", false)) continue;
+    ++failed;
+    EXPECT_EQ(entry.value("session", ""), off_path.string());
+    EXPECT_EQ(entry.value("variant", ""), "tilam-paper-terrain");
+  }
+  EXPECT_EQ(failed, 1u);
+  EXPECT_TRUE(fs::exists(off_path / "results" / "tilam-no-terrain-update" / "report.json"));
+  EXPECT_FALSE(fs::exists(off_path / "results" / "tilam-paper-terrain"));
+}
+
 TEST_F(SimulatedSession, ProcessBadInputsExitWithTheInputNamed) {
   const fs::path missing = scratch("process-missing") / "nothing";
   CommandRun r = tilam("process '" + missing.string() + "'");
@@ -581,8 +733,6 @@ TEST_F(SimulatedSession, ProcessBadInputsExitWithTheInputNamed) {
   EXPECT_NE(bad.err.find("002.pcd"), std::string::npos) << bad.err;
   EXPECT_FALSE(fs::exists(damaged / "results" / "tilam"));
 }
-
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 
 tilam::Trajectory readTrajectory(const fs::path& path) {
   tilam::Result<tilam::Trajectory> t = tilam::readTum(path);
