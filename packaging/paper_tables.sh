@@ -33,5 +33,9 @@ for seed in "${seeds[@]}"; do
   "$tilam" simulate --scenario paper --seed "$seed" --out "$session" --force
   sessions+=("$session")
 done
-"$tilam" compare "${sessions[@]}" --markdown "$out/compare.md" --json "$out/compare.json"
+# A failed run is a row of the tables (and exit 1): the tables are still written.
+status=0
+"$tilam" compare "${sessions[@]}" --markdown "$out/compare.md" --json "$out/compare.json" || status=$?
 echo "paper_tables.sh: wrote $out/compare.md and $out/compare.json"
+[ "$status" -eq 0 ] || echo "paper_tables.sh: some runs failed; see the rows marked failed" >&2
+exit "$status"

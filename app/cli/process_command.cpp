@@ -258,7 +258,19 @@ std::string convergenceMarkdown(const std::vector<Row>& rows) {
       md += " " + (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) + " s" : std::string("no")) + " |";
     md += "\n";
   }
-  if (!md.empty()) md += "| paper | 3.5 s | 4 s | 28 s | 32 s |\n";
+  // The paper's row where the columns are the paper's errors (0.1 to 0.4 m per axis).
+  const auto paperColumns = [&rows] {
+    for (const Row& row : rows) {
+      if (!row.report || row.report->convergence.empty()) continue;
+      const std::vector<ConvergenceRow>& c = row.report->convergence;
+      if (c.size() != 4) return false;
+      for (std::size_t i = 0; i < 4; ++i)
+        if (std::abs(c[i].initial_error_m.x() - 0.1 * static_cast<double>(i + 1)) > 1e-9) return false;
+      return true;
+    }
+    return false;
+  };
+  if (!md.empty() && paperColumns()) md += "| paper | 3.5 s | 4 s | 28 s | 32 s |\n";
   return md;
 }
 

@@ -560,6 +560,8 @@ TEST_F(SimulatedSession, CompareRunsTheMethodsSideBySideWithTableThree) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* method : {"| tilam |", "| icp-slam |", "| odometry |", "Table 3"})
     EXPECT_NE(r.out.find(method), std::string::npos) << method << "\n" << r.out;
+  // The paper's Table 3 row only stands under the paper's columns (0.1 to 0.4 m), not under 0.2 m alone.
+  EXPECT_EQ(r.out.find("| paper |"), std::string::npos) << r.out;
   EXPECT_EQ(slurp(md), r.out);
   const nlohmann::json report = nlohmann::json::parse(slurp(s / "results" / "tilam" / "report.json"));
   ASSERT_EQ(report["table3_convergence"].size(), 1u);
