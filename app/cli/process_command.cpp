@@ -25,6 +25,7 @@ namespace {
 struct PipelineOptions {
   std::string terrain = "surface";
   bool no_terrain_update = false;
+  bool estimate_scale = false;
   std::vector<double> init_error;  // X Y Z metres
   std::optional<int> threads;
   std::vector<double> convergence_errors = {0.1, 0.2, 0.3, 0.4};
@@ -53,6 +54,7 @@ Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::s
   if (Status st = fromString(method, s.method); !st) return Error("--method: " + st.message());
   if (Status st = fromString(o.terrain, s.terrain); !st) return Error("--terrain: " + st.message());
   s.terrain_update = !o.no_terrain_update;
+  s.ekf.estimate_odometry_scale = o.estimate_scale;
   if (!o.init_error.empty()) {
     if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
     s.initial_position_error_m = Eigen::Vector3d(o.init_error[0], o.init_error[1], o.init_error[2]);
@@ -146,14 +148,10 @@ int runProcess(const ProcessOptions& o) {
 struct Row {
   std::string session;
   std::string variant;
+  bool ablation = false;  ///< one of TILAM's ablations, not a method's own run (it does not compete for best)
   std::optional<ProcessReport> report;
   std::string error;  ///< when there is no report
 };
-
-// A method's own run, not one of its ablations.
-bool isMethod(const std::string& variant) {
-  return variant == "tilam" || variant == "icp-slam" || variant == "odometry";
-}
 
 // Free text in a table cell: a '|' would end the cell and a line break the table.
 std::string markdownCell(const std::string& text) {
@@ -222,7 +220,7 @@ std::string comparisonMarkdown(const std::vector<Row>& rows, const std::vector<s
         bool is_best = true;
         for (const Row& other : rows)
           if (other.session == row.session && other.report && other.report->markers && other.variant != v &&
-              isMethod(other.variant) && other.report->markers->d.mean_m < m.d.mean_m)
+              !other.ablation && other.report->markers->d.mean_m < m.d.mean_m)
             is_best = false;
         if (is_best) ++best;
       }
@@ -292,10 +290,12 @@ nlohmann::json comparisonJson(const std::vector<Row>& rows) {
 
 int runCompare(const CompareOptions& o) {
   std::vector<PipelineSettings> runs;
+  std::vector<bool> ablation;
   for (const std::string& method : o.methods) {
     Result<PipelineSettings> s = pipelineSettings(o.pipeline, method);
     if (!s) return fail(s.message());
     runs.push_back(*s);
+    ablation.push_back(false);
     if (o.ablations && s->method == LocalizationMethod::Tilam) {
       PipelineSettings no_terrain = *s;
       no_terrain.terrain_update = false;
@@ -303,6 +303,7 @@ int runCompare(const CompareOptions& o) {
       PipelineSettings other = *s;
       other.terrain = s->terrain == TerrainModelKind::Surface ? TerrainModelKind::Paper : TerrainModelKind::Surface;
       runs.push_back(other);
+      ablation.insert(ablation.end(), 2, true);
     }
   }
   std::vector<std::string> variants;
@@ -315,7 +316,8 @@ int runCompare(const CompareOptions& o) {
     Result<Session> session = loadSession(dir);
     if (!session) {
       std::cerr << "  " << dir << ": not read, its runs fail: " << session.message() << "\n";
-      for (const std::string& v : variants) rows.push_back({dir, v, std::nullopt, session.message()});
+      for (std::size_t i = 0; i < runs.size(); ++i)
+        rows.push_back({dir, variants[i], ablation[i], std::nullopt, session.message()});
       continue;
     }
     for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -325,11 +327,11 @@ int runCompare(const CompareOptions& o) {
       Result<RunOutput> out = runOne(dir, *session, run, o.pipeline, convergence);
       if (!out) {
         std::cerr << "  " << dir << ": " << variants[i] << " failed: " << out.message() << "\n";
-        rows.push_back({dir, variants[i], std::nullopt, out.message()});
+        rows.push_back({dir, variants[i], ablation[i], std::nullopt, out.message()});
         continue;
       }
       std::cerr << "  " << dir << ": " << summaryLine(out->report) << "\n";
-      rows.push_back({dir, variants[i], std::move(out->report), {}});
+      rows.push_back({dir, variants[i], ablation[i], std::move(out->report), {}});
     }
   }
   const std::string md = comparisonMarkdown(rows, variants) + convergenceMarkdown(rows);
@@ -357,6 +359,9 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
       ->capture_default_str();
   cmd->add_flag("--no-terrain-update", o.no_terrain_update,
                 "TILAM without the terrain constraint (ablation: dead reckoning + IMU between scans)");
+  cmd->add_flag("--estimate-scale", o.estimate_scale,
+                "Estimate the odometry scale (wheel slip) as an EKF state, learned from ICP merges and, for\n"
+                "TILAM, the terrain (any method; the run's name gets -scale)");
   cmd->add_option("--init-error", o.init_error, "Add X,Y,Z metres to the EKF's initial position (Table 3)")
       ->delimiter(',')
       ->expected(3);

@@ -136,7 +136,8 @@ std::string formatReportJson(const ProcessReport& r) {
                    {"ground_min_run_m", s.ground.min_run_m},
                    {"ground_gradient_run_m", s.ground.gradient_run_m},
                    {"ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg},
-                   {"ground_use_scan_lines", s.ground.use_scan_lines}};
+                   {"ground_use_scan_lines", s.ground.use_scan_lines},
+                   {"estimate_odometry_scale", s.ekf.estimate_odometry_scale}};
   j["scans"] = {{"in_session", r.num_scans}, {"used", r.num_scans_used}};
   j["icp_matches"] = r.num_icp_matches;
   j["icp_accepted"] = r.num_icp_accepted;
@@ -366,6 +367,9 @@ Status readSettings(const ObjectReader& top, PipelineSettings& s) {
   if (Status st = fromString(text, s.registration.metric); !st)
     return Error(o->at() + o->childPath("registration_metric") + ": " + st.message());
   TILAM_RETURN_IF_ERROR(o->boolean("terrain_update", s.terrain_update));
+  // Reports written before the estimator upgrades have none.
+  if (o->member("estimate_odometry_scale"))
+    TILAM_RETURN_IF_ERROR(o->boolean("estimate_odometry_scale", s.ekf.estimate_odometry_scale));
   TILAM_RETURN_IF_ERROR(o->number("tilam_spacing_m", s.tilam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->number("icp_slam_spacing_m", s.icp_slam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->numbers("initial_position_error_m", 3, s.initial_position_error_m.data()));

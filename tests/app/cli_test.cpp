@@ -545,6 +545,11 @@ TEST_F(SimulatedSession, BaselinesAndAblationsGetTheirOwnResults) {
   EXPECT_EQ(nlohmann::json::parse(slurp(s / "results" / "odometry" / "report.json"))["icp_matches"], 0);
   ASSERT_EQ(tilam("process '" + s.string() + "' --no-terrain-update").exit_code, 0);
   EXPECT_TRUE(fs::exists(s / "results" / "tilam-no-terrain-update" / "report.json"));
+  // An estimator upgrade applies to any method and names its run.
+  ASSERT_EQ(tilam("process '" + s.string() + "' --method icp-slam --estimate-scale").exit_code, 0);
+  const nlohmann::json scaled = nlohmann::json::parse(slurp(s / "results" / "icp-slam-scale" / "report.json"));
+  EXPECT_EQ(scaled["settings"]["estimate_odometry_scale"], true);
+  EXPECT_EQ(icp["settings"]["estimate_odometry_scale"], false);
   CommandRun init = tilam("process '" + s.string() + "' --init-error 0.1,0.1,0.1 --terrain paper --json");
   ASSERT_EQ(init.exit_code, 0) << init.err;
   const nlohmann::json j = nlohmann::json::parse(init.out);

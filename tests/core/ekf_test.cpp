@@ -16,15 +16,23 @@ namespace {
 constexpr double kDeg = M_PI / 180.0;
 
 EkfState randomState(std::mt19937& rng) {
-  std::uniform_real_distribution<double> pos(-5.0, 5.0), yaw(-M_PI, M_PI), tilt(-0.4, 0.4), bias(-0.01, 0.01);
+  std::uniform_real_distribution<double> pos(-5.0, 5.0), yaw(-M_PI, M_PI), tilt(-0.4, 0.4), bias(-0.01, 0.01),
+      scale(0.8, 1.2);
   EkfState s;
-  s << pos(rng), pos(rng), pos(rng), yaw(rng), tilt(rng), tilt(rng), bias(rng), bias(rng), bias(rng);
+  s << pos(rng), pos(rng), pos(rng), yaw(rng), tilt(rng), tilt(rng), bias(rng), bias(rng), bias(rng), scale(rng);
   return s;
 }
 
+// Symmetric positive definite over the active states; an inactive odometry scale (not estimated) has exactly
+// zero variance and covariance.
 bool isSymmetricPositiveDefinite(const EkfCovariance& P) {
-  return P.isApprox(P.transpose(), 1e-12) &&
-         Eigen::SelfAdjointEigenSolver<EkfCovariance>(P).eigenvalues().minCoeff() > 0.0;
+  if (!P.isApprox(P.transpose(), 1e-12)) return false;
+  if (P(kStateScale, kStateScale) == 0.0) {
+    if (!P.row(kStateScale).isZero(0.0)) return false;
+    const Eigen::Matrix<double, 9, 9> active = P.topLeftCorner<9, 9>();
+    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>>(active).eigenvalues().minCoeff() > 0.0;
+  }
+  return Eigen::SelfAdjointEigenSolver<EkfCovariance>(P).eigenvalues().minCoeff() > 0.0;
 }
 
 // A smooth analytic terrain: z = a sin(x / L) cos(y / L) + tilt . (x, y), attitude of a point robot on it
@@ -125,7 +133,7 @@ TEST(Ekf, PredictionIsTheBodyMotionOfEquationTen) {
     const double v = 0.1, dt = 1e-4;
     const Eigen::Vector3d w(0.3, -0.2, 0.5);
     const EkfState next = PoseEkf::predictState(s, v, w, dt);
-    EXPECT_LT((next.head<3>() - (s.head<3>() + dt * v * R.col(0))).norm(), 1e-15);
+    EXPECT_LT((next.head<3>() - (s.head<3>() + dt * s[kStateScale] * v * R.col(0))).norm(), 1e-15);
     // After dt the attitude is R Exp((w - b) dt) to first order in dt; the biases do not change.
     const Eigen::Vector3d true_rate = w - bias;
     const Eigen::Matrix3d expected =
@@ -133,7 +141,76 @@ TEST(Ekf, PredictionIsTheBodyMotionOfEquationTen) {
     const Eigen::Matrix3d got = poseFromState(next.head<6>()).linear();
     EXPECT_LT((got - expected).norm(), 1e-6) << trial;
     EXPECT_EQ(next.segment<3>(kStateBiasX), bias);
+    EXPECT_EQ(next[kStateScale], s[kStateScale]);
   }
+}
+
+// The odometry-scale state: a drive along x at 0.1 m/s whose encoders read 10 % fast (true q = 1 / 1.1), with a
+// pose measurement (1 cm) every 20 s. Estimating q learns it from the measurements and drifts less between them.
+struct ScaleRun {
+  double q = 1.0;
+  double final_error_m = 0.0;  // |x - truth| 30 s after the last measurement
+  double q_sigma = 0.0;
+};
+
+ScaleRun driveWithFastEncoders(bool estimate) {
+  EkfSettings settings;
+  settings.estimate_odometry_scale = estimate;
+  settings.slip_fraction = 0.1;
+  settings.slip_correlation_time_s = 1000.0;  // a persistent slip (soil), as the model assumes
+  PoseEkf ekf(Vector6d::Zero(), Matrix6d::Identity() * 1e-6, settings);
+  const double v_true = 0.1, dt = 0.1;
+  double x_true = 0.0;
+  for (int k = 1; k <= 1500; ++k) {  // 150 s
+    x_true += v_true * dt;
+    ekf.predict(1.1 * v_true, Eigen::Vector3d::Zero(), dt);
+    ekf.updateAttitude({0.0, 0.0, 0.0});
+    if (k % 200 == 0 && k <= 1200) {
+      Vector6d pose = Vector6d::Zero();
+      pose[kStateX] = x_true;
+      ekf.updatePose(poseFromState(pose), Matrix6d::Identity() * 1e-4);
+    }
+  }
+  return {ekf.state()[kStateScale], std::abs(ekf.state()[kStateX] - x_true),
+          std::sqrt(ekf.covariance()(kStateScale, kStateScale))};
+}
+
+TEST(EkfScale, LearnsTheEncoderScaleFromPoseMeasurementsAndDriftsLess) {
+  const ScaleRun with = driveWithFastEncoders(true);
+  const ScaleRun without = driveWithFastEncoders(false);
+  EXPECT_NEAR(with.q, 1.0 / 1.1, 0.01);
+  // Known to ~0.005 at the last measurement; 30 s of the process (tau 1000 s) add 0.1 sqrt(2 * 30 / 1000).
+  EXPECT_LT(with.q_sigma, 0.03);
+  EXPECT_GT(with.q_sigma, 0.1 * std::sqrt(2.0 * 30.0 / 1000.0) * 0.95);
+  // 30 s at 0.1 m/s with 10 % slip: 0.3 m of encoder error. Learned, it is gone to within a centimetre or two;
+  // not learned, it all shows.
+  EXPECT_NEAR(without.final_error_m, 0.3 / 1.1 * 1.0, 0.03);
+  EXPECT_LT(with.final_error_m, 0.03);
+  EXPECT_EQ(without.q, 1.0);
+  EXPECT_EQ(without.q_sigma, 0.0);
+}
+
+TEST(EkfScale, RelaxesToOneAtTheSlipsCorrelationTimeWhileStanding) {
+  // Closed form of the Gauss-Markov process: E[q - 1] decays as exp(-t / tau), Var stays sigma^2 when it starts
+  // there (no measurement informs q while the robot stands).
+  EkfSettings settings;
+  settings.estimate_odometry_scale = true;
+  settings.slip_fraction = 0.05;
+  settings.slip_correlation_time_s = 20.0;
+  PoseEkf ekf(Vector6d::Zero(), Matrix6d::Identity() * 1e-6, settings);
+  // Move q by driving with a pose measurement that says the robot went 5 % less far than the encoders.
+  for (int k = 1; k <= 100; ++k) ekf.predict(0.1, Eigen::Vector3d::Zero(), 0.1);
+  Vector6d pose = Vector6d::Zero();
+  pose[kStateX] = 0.95;
+  ekf.updatePose(poseFromState(pose), Matrix6d::Identity() * 1e-6);
+  const double q0 = ekf.state()[kStateScale];
+  ASSERT_LT(q0, 0.99);
+  const double var0 = ekf.covariance()(kStateScale, kStateScale);
+  for (int k = 1; k <= 200; ++k) ekf.predict(0.0, Eigen::Vector3d::Zero(), 0.1);  // 20 s standing
+  const double decay = std::exp(-1.0);
+  EXPECT_NEAR(ekf.state()[kStateScale] - 1.0, (q0 - 1.0) * decay, 1e-12);
+  EXPECT_NEAR(ekf.covariance()(kStateScale, kStateScale), var0 * decay * decay + 0.05 * 0.05 * (1.0 - decay * decay),
+              1e-12);
 }
 
 TEST(Ekf, TerrainConstraintJacobianMatchesFiniteDifferences) {

@@ -65,20 +65,24 @@ PoseEkf::PoseEkf(const Vector6d& s0, const Matrix6d& P0, const EkfSettings& sett
   if (!isSpd(P0)) throw std::invalid_argument("PoseEkf: initial covariance is not symmetric positive definite");
   s_.setZero();
   s_.head<6>() = s0;
+  s_[kStateScale] = 1.0;
   P_.setZero();
   P_.topLeftCorner<6, 6>() = P0;
-  P_.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() * settings.rate_bias_rad_s * settings.rate_bias_rad_s;
+  P_.block<3, 3>(kStateBiasX, kStateBiasX) =
+      Eigen::Matrix3d::Identity() * settings.rate_bias_rad_s * settings.rate_bias_rad_s;
+  if (settings.estimate_odometry_scale) P_(kStateScale, kStateScale) = settings.slip_fraction * settings.slip_fraction;
   wrapAngles(s_);
 }
 
-// Eq. 10. Position: the first column of R(yaw, pitch, roll) = (c_yaw c_pitch, s_yaw c_pitch, -s_pitch) times v
-// (lateral and vertical body speeds are zero). Angles: E(pitch, roll) (w - b) (rotation.h). Biases: constant.
+// Eq. 10. Position: the first column of R(yaw, pitch, roll) = (c_yaw c_pitch, s_yaw c_pitch, -s_pitch) times q v
+// (lateral and vertical body speeds are zero). Angles: E(pitch, roll) (w - b) (rotation.h). Biases and q: constant
+// here (q's mean reversion is predict()'s, it needs the settings).
 EkfState PoseEkf::predictState(const EkfState& s, double v, const Eigen::Vector3d& w_measured, double dt) {
   const double cy = std::cos(s[kStateYaw]), sy = std::sin(s[kStateYaw]);
   const double cp = std::cos(s[kStatePitch]), sp = std::sin(s[kStatePitch]);
   const Eigen::Vector3d w = w_measured - s.segment<3>(kStateBiasX);
   EkfState out = s;
-  out.head<3>() += dt * v * Eigen::Vector3d(cy * cp, sy * cp, -sp);
+  out.head<3>() += dt * s[kStateScale] * v * Eigen::Vector3d(cy * cp, sy * cp, -sp);
   out.segment<3>(kStateYaw) += dt * eulerRatesFromBodyRates(eulerOf(s)) * w;
   wrapAngles(out);
   return out;
@@ -90,11 +94,13 @@ EkfCovariance PoseEkf::predictJacobian(const EkfState& s, double v, const Eigen:
   const double cr = std::cos(s[kStateRoll]), sr = std::sin(s[kStateRoll]);
   const double tp = sp / cp;
   const Eigen::Vector3d w = w_measured - s.segment<3>(kStateBiasX);
+  const double q = s[kStateScale];
   EkfCovariance F = EkfCovariance::Identity();
   F.block<3, 3>(kStateYaw, kStateBiasX) = -dt * eulerRatesFromBodyRates(eulerOf(s));
-  // d position / d (yaw, pitch); roll does not move the x axis of B.
-  F.block<3, 1>(0, kStateYaw) += dt * v * Eigen::Vector3d(-sy * cp, cy * cp, 0.0);
-  F.block<3, 1>(0, kStatePitch) += dt * v * Eigen::Vector3d(-cy * sp, -sy * sp, -cp);
+  // d position / d (yaw, pitch, q); roll does not move the x axis of B.
+  F.block<3, 1>(0, kStateYaw) += dt * q * v * Eigen::Vector3d(-sy * cp, cy * cp, 0.0);
+  F.block<3, 1>(0, kStatePitch) += dt * q * v * Eigen::Vector3d(-cy * sp, -sy * sp, -cp);
+  F.block<3, 1>(0, kStateScale) = dt * v * Eigen::Vector3d(cy * cp, sy * cp, -sp);
   // d (E w) / d (pitch, roll) with yaw_dot = (sr wy + cr wz) / cp, pitch_dot = cr wy - sr wz,
   // roll_dot = wx + (sr wy + cr wz) tp.
   const double a = sr * w.y() + cr * w.z();  // d a / d roll = b
@@ -112,9 +118,12 @@ EkfCovariance PoseEkf::processNoise(const EkfState& s, double v, double dt) cons
   const Eigen::Matrix3d R = rotationFromEuler(eulerOf(s));
   // Body-frame position noise over dt: white speed noise, slip as a random walk of the position
   // (variance 2 slip^2 tau v^2 dt), sideways and vertical slip.
+  // With the scale estimated the slip is the state's, not the position's noise.
   const double speed = std::abs(v);
-  const double forward = c.speed_noise_m_s * c.speed_noise_m_s * dt * dt * (speed > 0.0 ? 1.0 : 0.0) +
-                         2.0 * c.slip_fraction * c.slip_fraction * c.slip_correlation_time_s * speed * speed * dt;
+  const double slip_walk = c.estimate_odometry_scale ? 0.0
+                                                     : 2.0 * c.slip_fraction * c.slip_fraction *
+                                                           c.slip_correlation_time_s * speed * speed * dt;
+  const double forward = c.speed_noise_m_s * c.speed_noise_m_s * dt * dt * (speed > 0.0 ? 1.0 : 0.0) + slip_walk;
   const double side = std::pow(c.lateral_speed_fraction * speed * dt, 2);
   const Eigen::Matrix3d Q_B = Eigen::Vector3d(forward, side, side).asDiagonal();
   const Eigen::Matrix3d E = eulerRatesFromBodyRates(eulerOf(s));
@@ -122,18 +131,30 @@ EkfCovariance PoseEkf::processNoise(const EkfState& s, double v, double dt) cons
   EkfCovariance Q = EkfCovariance::Zero();
   Q.topLeftCorner<3, 3>() = R * Q_B * R.transpose();
   Q.block<3, 3>(kStateYaw, kStateYaw) = rate_var * E * E.transpose();
-  Q.bottomRightCorner<3, 3>() =
+  Q.block<3, 3>(kStateBiasX, kStateBiasX) =
       Eigen::Matrix3d::Identity() * c.rate_bias_walk_rad_s_sqrt_s * c.rate_bias_walk_rad_s_sqrt_s * dt;
+  if (c.estimate_odometry_scale) {
+    const double phi = scaleDecay(dt);
+    Q(kStateScale, kStateScale) = c.slip_fraction * c.slip_fraction * (1.0 - phi * phi);
+  }
   return Q;
 }
+
+double PoseEkf::scaleDecay(double dt_s) const { return std::exp(-dt_s / settings_.slip_correlation_time_s); }
 
 void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
   if (!(dt >= 0.0) || !std::isfinite(v) || !w.allFinite())
     throw std::invalid_argument("PoseEkf::predict: dt must be >= 0 and the inputs finite");
   if (dt == 0.0) return;
-  const EkfCovariance F = predictJacobian(s_, v, w, dt);
+  EkfCovariance F = predictJacobian(s_, v, w, dt);
   const EkfCovariance Q = processNoise(s_, v, dt);
   s_ = predictState(s_, v, w, dt);
+  if (settings_.estimate_odometry_scale) {
+    // q's Gauss-Markov mean reversion towards 1 over dt.
+    const double phi = scaleDecay(dt);
+    s_[kStateScale] = 1.0 + phi * (s_[kStateScale] - 1.0);
+    F.row(kStateScale) *= phi;
+  }
   P_ = F * P_ * F.transpose() + Q;
   P_ = 0.5 * (P_ + P_.transpose());
 }

@@ -9,15 +9,18 @@ namespace tilam {
 
 std::string runVariantName(const PipelineSettings& s) {
   std::string name = toString(s.method);
-  if (s.method != LocalizationMethod::Tilam) return name;
-  if (!s.terrain_update) {
-    name += "-no-terrain-update";
-  } else if (s.terrain == TerrainModelKind::Paper) {
-    name += "-paper-terrain";
+  if (s.method == LocalizationMethod::Tilam) {
+    if (!s.terrain_update) {
+      name += "-no-terrain-update";
+    } else if (s.terrain == TerrainModelKind::Paper) {
+      name += "-paper-terrain";
+    }
+    if (!s.initial_position_error_m.isZero())
+      name += "-init-" + formatCompact(s.initial_position_error_m.x()) + "-" +
+              formatCompact(s.initial_position_error_m.y()) + "-" + formatCompact(s.initial_position_error_m.z());
   }
-  if (!s.initial_position_error_m.isZero())
-    name += "-init-" + formatCompact(s.initial_position_error_m.x()) + "-" +
-            formatCompact(s.initial_position_error_m.y()) + "-" + formatCompact(s.initial_position_error_m.z());
+  // The estimator upgrades apply to every method.
+  if (s.ekf.estimate_odometry_scale) name += "-scale";
   return name;
 }
 

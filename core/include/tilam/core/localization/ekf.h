@@ -1,14 +1,21 @@
 #pragma once
 // The pose EKF of TILAM (docs/method.md §EKF, the paper's eq. 10-11 with its errata).
 //
-// State s = [x y z yaw pitch roll bx by bz]: the paper's six -- the base origin in W (metres) and the
+// State s = [x y z yaw pitch roll bx by bz q]: the paper's six -- the base origin in W (metres) and the
 // attitude of B in W in the one convention of rotation.h (ZYX, positive pitch = nose down; the paper's
 // alpha = -pitch) -- plus the three gyro biases (rad/s). The biases are ours (docs/method.md §Deviations): an
 // unmodelled gyro bias makes the integrated attitude lag the IMU's while the filter is confident of it, and on
 // gentle terrain the terrain constraint turns that lag into position error. With the biases estimated
 // (observable at once while the robot stands for a scan) the attitude states are unbiased.
 //
-// Prediction (eq. 10): p += dt * R(yaw, pitch, roll) * (v, 0, 0) with v the encoder forward speed (no slip
+// The odometry-scale state q (ours, switchable: EkfSettings::estimate_odometry_scale) is the ground speed over
+// the encoder speed, 1 / (1 + slip): a first-order Gauss-Markov process about 1 with the slip's sigma and
+// correlation time. Every position measurement (ICP, and for TILAM the terrain) then also measures the recent
+// slip through the covariance, and the filter carries it forward instead of treating slip as white. Switched off,
+// q stays exactly 1 with zero variance (the slip is then a random walk of the position in the process noise, as
+// before): an inactive state, never updated.
+//
+// Prediction (eq. 10): p += dt * R(yaw, pitch, roll) * (q v, 0, 0) with v the encoder forward speed (no slip
 // sideways or up, as the paper assumes), and (yaw, pitch, roll) += dt * E(pitch, roll) * (w - b) with w the
 // IMU body rates; b is a slow random walk. E is eulerRatesFromBodyRates: the paper's B with its rows put in
 // state order (docs/method.md §Errata); the first column of R is the paper's A times (v, 0, 0), derived from the
@@ -45,8 +52,8 @@ namespace tilam {
 /// A pose as [x y z yaw pitch roll], and its covariance.
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
-/// The EKF state [x y z yaw pitch roll bx by bz], and its covariance.
-inline constexpr int kEkfStateSize = 9;
+/// The EKF state [x y z yaw pitch roll bx by bz q], and its covariance.
+inline constexpr int kEkfStateSize = 10;
 using EkfState = Eigen::Matrix<double, kEkfStateSize, 1>;
 using EkfCovariance = Eigen::Matrix<double, kEkfStateSize, kEkfStateSize>;
 
@@ -59,6 +66,7 @@ enum EkfIndex : int {
   kStatePitch = 4,
   kStateRoll = 5,
   kStateBiasX = 6,  ///< gyro bias about x_B, rad/s (then y_B, z_B)
+  kStateScale = 9,  ///< odometry scale q: ground speed / encoder speed (1 when not estimated)
 };
 
 /// The pose of a pose vector (the first six entries of a state), and back.
@@ -69,10 +77,14 @@ Vector6d stateFromPose(const Eigen::Isometry3d& T_W_B);
 /// pipeline copies them from the manifest.
 struct EkfSettings {
   // Process noise.
-  double speed_noise_m_s = 0.002;             ///< white noise of one encoder speed sample (1 sigma)
-  double slip_fraction = 0.03;                ///< slowly varying wheel slip, 1 sigma, fraction of the speed
-  double slip_correlation_time_s = 20.0;      ///< its correlation time: the slip acts as a random walk of the
-                                              ///< position with spectral density 2 slip^2 tau v^2 (m^2/s)
+  double speed_noise_m_s = 0.002;         ///< white noise of one encoder speed sample (1 sigma)
+  double slip_fraction = 0.03;            ///< slowly varying wheel slip, 1 sigma, fraction of the speed
+  double slip_correlation_time_s = 20.0;  ///< its correlation time: the slip acts as a random walk of the
+                                          ///< position with spectral density 2 slip^2 tau v^2 (m^2/s),
+                                          ///< or is the odometry-scale state's Gauss-Markov process
+  /// Estimate the odometry scale q (`--estimate-scale`): the slip becomes a state, learned from every position
+  /// measurement, instead of process noise.
+  bool estimate_odometry_scale = false;
   double lateral_speed_fraction = 0.01;       ///< sideways and vertical slip, 1 sigma, fraction of the speed
   double rate_noise_rad_s = 0.002;            ///< white noise of the IMU body rates
   double rate_bias_rad_s = 0.001;             ///< 1 sigma of the gyro bias at the start (the bias states' prior)
@@ -146,6 +158,8 @@ class PoseEkf {
                                        double dt_s);
   /// The process noise added over one prediction.
   EkfCovariance processNoise(const EkfState& s, double speed_m_s, double dt_s) const;
+  /// The odometry scale's Gauss-Markov factor over dt: exp(-dt / slip_correlation_time_s).
+  double scaleDecay(double dt_s) const;
 
   /// The terrain constraint at s: residual r(s) (0 is the measurement), its Jacobian dr/ds and its noise
   /// covariance; rows are the predicted quantities in the order yaw, pitch, roll, z (those the model predicts).
