@@ -26,6 +26,7 @@ struct PipelineOptions {
   std::string terrain = "surface";
   bool no_terrain_update = false;
   bool estimate_scale = false;
+  bool smooth = false;
   std::vector<double> init_error;  // X Y Z metres
   std::optional<int> threads;
   std::vector<double> convergence_errors = {0.1, 0.2, 0.3, 0.4};
@@ -55,6 +56,7 @@ Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::s
   if (Status st = fromString(o.terrain, s.terrain); !st) return Error("--terrain: " + st.message());
   s.terrain_update = !o.no_terrain_update;
   s.ekf.estimate_odometry_scale = o.estimate_scale;
+  s.smooth = o.smooth;
   if (!o.init_error.empty()) {
     if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
     s.initial_position_error_m = Eigen::Vector3d(o.init_error[0], o.init_error[1], o.init_error[2]);
@@ -362,6 +364,10 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_flag("--estimate-scale", o.estimate_scale,
                 "Estimate the odometry scale (wheel slip) as an EKF state, learned from ICP merges and, for\n"
                 "TILAM, the terrain (any method; the run's name gets -scale)");
+  cmd->add_flag("--smooth", o.smooth,
+                "Smooth the trajectory offline over the whole run (Rauch-Tung-Striebel: every pose uses every\n"
+                "measurement; for review); the filter's own goes to filter_trajectory.tum (the run's name gets\n"
+                "-smooth)");
   cmd->add_option("--init-error", o.init_error, "Add X,Y,Z metres to the EKF's initial position (Table 3)")
       ->delimiter(',')
       ->expected(3);

@@ -137,7 +137,8 @@ std::string formatReportJson(const ProcessReport& r) {
                    {"ground_gradient_run_m", s.ground.gradient_run_m},
                    {"ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg},
                    {"ground_use_scan_lines", s.ground.use_scan_lines},
-                   {"estimate_odometry_scale", s.ekf.estimate_odometry_scale}};
+                   {"estimate_odometry_scale", s.ekf.estimate_odometry_scale},
+                   {"smooth", s.smooth}};
   j["scans"] = {{"in_session", r.num_scans}, {"used", r.num_scans_used}};
   j["icp_matches"] = r.num_icp_matches;
   j["icp_accepted"] = r.num_icp_accepted;
@@ -294,6 +295,8 @@ Status writeRunResults(const fs::path& dir, const PipelineResult& result, const 
   io_detail::TreeRemover remove_temp(*temp);
 
   TILAM_RETURN_IF_ERROR(writeTum(*temp / "trajectory.tum", result.trajectory));
+  if (!result.filter_trajectory.empty())
+    TILAM_RETURN_IF_ERROR(writeTum(*temp / "filter_trajectory.tum", result.filter_trajectory));
   CloudWriteOptions map_options;
   map_options.label_field = LabelField::Ground;  // the pipeline's classification, not the truth
   TILAM_RETURN_IF_ERROR(writePointCloud(*temp / "map.pcd", result.map_W, map_options));
@@ -370,6 +373,7 @@ Status readSettings(const ObjectReader& top, PipelineSettings& s) {
   // Reports written before the estimator upgrades have none.
   if (o->member("estimate_odometry_scale"))
     TILAM_RETURN_IF_ERROR(o->boolean("estimate_odometry_scale", s.ekf.estimate_odometry_scale));
+  if (o->member("smooth")) TILAM_RETURN_IF_ERROR(o->boolean("smooth", s.smooth));
   TILAM_RETURN_IF_ERROR(o->number("tilam_spacing_m", s.tilam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->number("icp_slam_spacing_m", s.icp_slam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->numbers("initial_position_error_m", 3, s.initial_position_error_m.data()));

@@ -550,6 +550,13 @@ TEST_F(SimulatedSession, BaselinesAndAblationsGetTheirOwnResults) {
   const nlohmann::json scaled = nlohmann::json::parse(slurp(s / "results" / "icp-slam-scale" / "report.json"));
   EXPECT_EQ(scaled["settings"]["estimate_odometry_scale"], true);
   EXPECT_EQ(icp["settings"]["estimate_odometry_scale"], false);
+  // A smoothed run keeps the filter's own trajectory beside the smoothed one.
+  ASSERT_EQ(tilam("process '" + s.string() + "' --method icp-slam --smooth").exit_code, 0);
+  const fs::path smoothed = s / "results" / "icp-slam-smooth";
+  EXPECT_EQ(nlohmann::json::parse(slurp(smoothed / "report.json"))["settings"]["smooth"], true);
+  EXPECT_TRUE(fs::exists(smoothed / "trajectory.tum"));
+  EXPECT_TRUE(fs::exists(smoothed / "filter_trajectory.tum"));
+  EXPECT_FALSE(fs::exists(s / "results" / "icp-slam" / "filter_trajectory.tum"));
   CommandRun init = tilam("process '" + s.string() + "' --init-error 0.1,0.1,0.1 --terrain paper --json");
   ASSERT_EQ(init.exit_code, 0) << init.err;
   const nlohmann::json j = nlohmann::json::parse(init.out);

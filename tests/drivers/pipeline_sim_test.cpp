@@ -109,6 +109,40 @@ TEST_F(PipelineSim, ErrorsStayWithinTheFilterCovariance) {
   }
 }
 
+TEST_F(PipelineSim, SmoothedRunsUseTheWholeRunAndStayConsistent) {
+  for (LocalizationMethod method : {LocalizationMethod::Tilam, LocalizationMethod::IcpSlam}) {
+    PipelineSettings settings;
+    settings.method = method;
+    const PipelineResult filter = runPipeline(*noisy_, settings).value();
+    settings.smooth = true;
+    const PipelineResult smoothed = runPipeline(*noisy_, settings).value();
+    ASSERT_EQ(smoothed.trajectory.size(), filter.trajectory.size());
+    EXPECT_TRUE(filter.filter_trajectory.empty());
+    ASSERT_EQ(smoothed.filter_trajectory.size(), filter.trajectory.size());
+    // The filter's own record is kept as it was; the map and the scans are the online ones.
+    for (std::size_t k = 0; k < filter.trajectory.size(); ++k)
+      ASSERT_TRUE(smoothed.filter_trajectory[k].T_W_B.isApprox(filter.trajectory[k].T_W_B, 1e-12)) << k;
+    EXPECT_EQ(smoothed.map_W.size(), filter.map_W.size());
+    // The last pose has no future: smoothed = filtered. Elsewhere the smoothed covariance is no larger, and
+    // the errors stay within it (the smoother's consistency), and the error against the truth shrinks.
+    EXPECT_TRUE(smoothed.trajectory.back().T_W_B.isApprox(filter.trajectory.back().T_W_B, 1e-12));
+    double filter_sq = 0.0, smoothed_sq = 0.0;
+    std::size_t outside = 0;
+    for (std::size_t k = 0; k < filter.trajectory.size(); ++k) {
+      ASSERT_LE(smoothed.position_sigma_m[k], filter.position_sigma_m[k] * (1.0 + 1e-9) + 1e-12) << k;
+      const auto truth = interpolatePose(noisy_->ground_truth, filter.trajectory[k].t_s);
+      ASSERT_TRUE(truth);
+      const double e_f = (filter.trajectory[k].T_W_B.translation() - truth->translation()).norm();
+      const double e_s = (smoothed.trajectory[k].T_W_B.translation() - truth->translation()).norm();
+      filter_sq += e_f * e_f, smoothed_sq += e_s * e_s;
+      if (e_s > 4.0 * smoothed.position_sigma_m[k] + 0.005) ++outside;
+    }
+    EXPECT_LT(static_cast<double>(outside), 0.02 * static_cast<double>(filter.trajectory.size())) << toString(method);
+    EXPECT_LT(smoothed_sq, 0.7 * filter_sq) << toString(method);
+    EXPECT_EQ(runVariantName(smoothed.settings), std::string(toString(method)) + "-smooth");
+  }
+}
+
 TEST_F(PipelineSim, MapHoldsTheMergedScansWithTheirGroundSplit) {
   const PipelineResult r = run(*noisy_, LocalizationMethod::Tilam);
   ASSERT_FALSE(r.map_W.empty());

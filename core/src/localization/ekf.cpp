@@ -145,6 +145,7 @@ double PoseEkf::scaleDecay(double dt_s) const { return std::exp(-dt_s / settings
 void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
   if (!(dt >= 0.0) || !std::isfinite(v) || !w.allFinite())
     throw std::invalid_argument("PoseEkf::predict: dt must be >= 0 and the inputs finite");
+  last_jacobian_.setIdentity();
   if (dt == 0.0) return;
   EkfCovariance F = predictJacobian(s_, v, w, dt);
   const EkfCovariance Q = processNoise(s_, v, dt);
@@ -156,6 +157,7 @@ void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
     F.row(kStateScale) *= phi;
   }
   P_ = F * P_ * F.transpose() + Q;
+  last_jacobian_ = F;
   P_ = 0.5 * (P_ + P_.transpose());
 }
 

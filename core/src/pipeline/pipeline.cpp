@@ -1,5 +1,7 @@
 #include "tilam/core/pipeline/pipeline.h"
 
+#include "tilam/core/localization/smoother.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -170,6 +172,10 @@ struct OnlinePipeline::Impl {
 
   std::optional<PoseEkf> ekf;
   std::optional<ImuSample> last_imu;
+  /// The filter's record for the smoother (settings.smooth only): the prediction of the tick being processed,
+  /// completed by record().
+  std::vector<FilterStep> filter_steps;
+  FilterStep tick;
   VoxelMap map_ground;
   VoxelMap map_non_ground;
   /// The ICP target source: non-ground points reduced as registration reduces them (raw when voxel_size_m = 0).
@@ -435,6 +441,34 @@ struct OnlinePipeline::Impl {
   void record(double t_s) {
     result.trajectory.push_back({t_s, ekf->pose()});
     result.position_sigma_m.push_back(std::sqrt(ekf->covariance().topLeftCorner<3, 3>().trace()));
+    if (settings.smooth) {
+      tick.t_s = t_s;
+      tick.filtered = ekf->state();
+      tick.filtered_covariance = ekf->covariance();
+      filter_steps.push_back(tick);
+    }
+  }
+
+  // Settles the prediction of this tick for the smoother.
+  void notePrediction() {
+    if (!settings.smooth) return;
+    tick.jacobian = ekf->lastJacobian();
+    tick.predicted = ekf->state();
+    tick.predicted_covariance = ekf->covariance();
+  }
+
+  // The smoothed trajectory replaces the filter's, which is kept beside it.
+  void smooth() {
+    if (!settings.smooth || filter_steps.empty()) return;
+    const std::vector<SmoothedStep> smoothed = smoothFixedInterval(filter_steps);
+    result.filter_trajectory = result.trajectory;
+    result.filter_position_sigma_m = result.position_sigma_m;
+    for (std::size_t k = 0; k < smoothed.size() && k < result.trajectory.size(); ++k) {
+      result.trajectory[k].T_W_B = poseFromState(smoothed[k].state.head<6>());
+      result.position_sigma_m[k] = std::sqrt(smoothed[k].covariance.topLeftCorner<3, 3>().trace());
+    }
+    filter_steps.clear();
+    filter_steps.shrink_to_fit();
   }
 
   // The initial state: the origin of W, the IMU's first attitude, plus the injected error.
@@ -448,6 +482,7 @@ struct OnlinePipeline::Impl {
     }
     for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
     ekf.emplace(s0, P0, settings.ekf);
+    notePrediction();
     interval.t0_s = first.t_s;
   }
 
@@ -465,6 +500,7 @@ struct OnlinePipeline::Impl {
     // Eq. 10 with the mean speed over the interval and the IMU's mean body rate over it.
     const double v = 0.5 * (speed.at(t_prev) + speed.at(sample.t_s));
     ekf->predict(v, sample.rate_B_rad_s, dt);
+    notePrediction();
     distance_since_scan_m += std::abs(v) * dt;
     ekf->updateAttitude(sample.attitude);
     if (uses_terrain && terrain) {
@@ -594,6 +630,7 @@ Status OnlinePipeline::finish() {
   }
   m.scans_waiting.clear();
   if (m.last_imu) m.closeInterval(m.last_imu->t_s);
+  m.smooth();
   m.result.map_W = m.mapCloud();
   return Status::ok();
 }

@@ -1,7 +1,8 @@
 #pragma once
 // What `tilam process` writes: SESSION/results/<variant>/ with
 //
-//   trajectory.tum     the EKF pose at every IMU tick (session clock, the one ground_truth.csv uses)
+//   trajectory.tum     the EKF pose at every IMU tick (session clock, the one ground_truth.csv uses); smoothed
+//                      for a --smooth run, whose filter_trajectory.tum is then the filter's own
 //   map.pcd            the global map in W, deduplicated: x y z intensity, line = scan index, ground = the
 //                      pipeline's ground split (1 ground, 0 non-ground)
 //   terrain/NNN.json   each terrain model the run built, from scan NNN (surface: also NNN.png, the 16-bit

@@ -135,6 +135,9 @@ class PoseEkf {
 
   /// Eq. 10 over dt_s >= 0 with forward speed v (m/s) and body rates w (rad/s).
   void predict(double speed_m_s, const Eigen::Vector3d& rate_B_rad_s, double dt_s);
+  /// The Jacobian of the last predict() (with the odometry scale's decay; I before any and for dt = 0): what the
+  /// fixed-interval smoother (smoother.h) needs.
+  const EkfCovariance& lastJacobian() const noexcept { return last_jacobian_; }
 
   /// The IMU attitude measurement (eq. 11, left side). Returns the squared Mahalanobis distance of the
   /// innovation.
@@ -180,6 +183,7 @@ class PoseEkf {
   EkfCovariance P_;
   EkfSettings settings_;
   std::optional<Eigen::Vector2d> last_terrain_xy_;
+  EkfCovariance last_jacobian_ = EkfCovariance::Identity();
 };
 
 }  // namespace tilam

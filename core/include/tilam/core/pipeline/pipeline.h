@@ -61,6 +61,10 @@ struct PipelineSettings {
   TerrainModelKind terrain = TerrainModelKind::Surface;
   /// false: TILAM without the terrain constraint (ablation, `--no-terrain-update`).
   bool terrain_update = true;
+  /// Smooth the run offline (`--smooth`, localization/smoother.h): the trajectory then uses every measurement of
+  /// the run; the filter's own is kept (PipelineResult::filter_trajectory). The map and the scans' poses stay
+  /// the filter's: they were made online.
+  bool smooth = false;
   double tilam_spacing_m = 6.0;         ///< paper §4.1: a TILAM scan about every six metres
   double icp_slam_spacing_m = 3.0;      ///< paper §4.1: the baseline scans every three metres
   double scan_spacing_tolerance = 0.1;  ///< fraction of the spacing the encoder distance may fall short
@@ -145,7 +149,10 @@ struct PipelineResult {
   PipelineSettings settings;             ///< as run (with the session's sensor sigmas when copied)
   Trajectory trajectory;                 ///< EKF pose at every IMU tick, on the session clock
   std::vector<double> position_sigma_m;  ///< sqrt(trace of the position covariance) at each pose
-  PointCloud map_W;                      ///< merged scans, deduplicated; label = ground split, line = scan index
+  /// With settings.smooth: the trajectory and sigmas above are the smoothed ones, these the filter's.
+  Trajectory filter_trajectory;
+  std::vector<double> filter_position_sigma_m;
+  PointCloud map_W;  ///< merged scans, deduplicated; label = ground split, line = scan index
   std::vector<ScanOutcome> scans;
   std::vector<IntervalOutcome> intervals;
   std::vector<TerrainSnapshot> terrain_models;
