@@ -11,6 +11,7 @@
 
 #include "cli/commands.h"
 #include "cli/console.h"
+#include "cli/pipeline_options.h"
 #include "tilam/core/format.h"
 #include "tilam/core/pipeline/pipeline.h"
 #include "tilam/core/pipeline/report.h"
@@ -20,17 +21,6 @@
 
 namespace tilam::cli {
 namespace {
-
-// The options both commands share: how the pipeline runs.
-struct PipelineOptions {
-  std::string terrain = "surface";
-  bool no_terrain_update = false;
-  std::vector<double> init_error;  // X Y Z metres
-  std::optional<int> threads;
-  std::vector<double> convergence_errors = {0.1, 0.2, 0.3, 0.4};
-  double convergence_threshold_m = 0.02;
-  bool no_convergence = false;
-};
 
 struct ProcessOptions {
   std::string session;
@@ -47,20 +37,6 @@ struct CompareOptions {
   PipelineOptions pipeline;
   std::string markdown_out, json_out;
 };
-
-Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method) {
-  PipelineSettings s;
-  if (Status st = fromString(method, s.method); !st) return Error("--method: " + st.message());
-  if (Status st = fromString(o.terrain, s.terrain); !st) return Error("--terrain: " + st.message());
-  s.terrain_update = !o.no_terrain_update;
-  if (!o.init_error.empty()) {
-    if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
-    s.initial_position_error_m = Eigen::Vector3d(o.init_error[0], o.init_error[1], o.init_error[2]);
-  }
-  if (o.threads) s.registration.num_threads = *o.threads;
-  if (Status st = s.validate(); !st) return st.error();
-  return s;
-}
 
 Result<Session> loadSession(const std::string& dir) {
   ProgressBar bar("read " + dir);
@@ -347,29 +323,6 @@ int runCompare(const CompareOptions& o) {
                 std::to_string(rows.size()) + " runs failed (the first: " + first_failed->session + ": " +
                 first_failed->variant + ": " + first_failed->error + ")");
   return kExitOk;
-}
-
-void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
-  cmd->add_option("--terrain", o.terrain,
-                  "Robot-terrain inclination model: surface (height grid of robust local fits) or paper (the\n"
-                  "paper's triangle patches along the path with linear fits h1, h2, h3)")
-      ->check(CLI::IsMember({"surface", "paper"}))
-      ->capture_default_str();
-  cmd->add_flag("--no-terrain-update", o.no_terrain_update,
-                "TILAM without the terrain constraint (ablation: dead reckoning + IMU between scans)");
-  cmd->add_option("--init-error", o.init_error, "Add X,Y,Z metres to the EKF's initial position (Table 3)")
-      ->delimiter(',')
-      ->expected(3);
-  cmd->add_option("--threads", o.threads, "Threads of the registration (0: all cores)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--convergence-errors", o.convergence_errors,
-                  "Initial errors per axis for Table 3, metres (TILAM runs)")
-      ->delimiter(',')
-      ->capture_default_str();
-  cmd->add_option("--convergence-threshold", o.convergence_threshold_m,
-                  "Table 3: converged once the run stays this close to the run without the error, metres")
-      ->check(CLI::Range(1e-6, 10.0))
-      ->capture_default_str();
-  cmd->add_flag("--no-convergence", o.no_convergence, "Skip Table 3 (saves one pipeline run per initial error)");
 }
 
 }  // namespace
