@@ -25,7 +25,11 @@ int fail(const std::string& message) {
   return kExitFailure;
 }
 
-ProgressBar::ProgressBar(std::string label) : label_(std::move(label)), enabled_(isatty(STDERR_FILENO) == 1) {}
+ProgressBar::ProgressBar(std::string label, bool show_eta)
+    : label_(std::move(label)),
+      enabled_(isatty(STDERR_FILENO) == 1),
+      show_eta_(show_eta),
+      start_(std::chrono::steady_clock::now()) {}
 
 ProgressBar::~ProgressBar() {
   if (enabled_ && last_permille_ >= 0) std::fprintf(stderr, "\r\033[K");
@@ -35,15 +39,39 @@ ProgressCallback ProgressBar::callback() {
   return [this](double fraction, std::string_view step) {
     if (!enabled_) return true;
     const int permille = static_cast<int>(fraction * 1000.0);
-    if (permille == last_permille_) return true;
+    if (permille == last_permille_ && !show_eta_) return true;
     last_permille_ = permille;
-    constexpr int kWidth = 30;
-    const int filled = permille * kWidth / 1000;
-    std::fprintf(stderr, "\r\033[K%s [%.*s%*s] %3d%% %.*s", label_.c_str(), filled, "##############################",
-                 kWidth - filled, "", permille / 10, static_cast<int>(step.size()), step.data());
-    std::fflush(stderr);
+    last_step_ = std::string(step);
+    draw();
     return true;
   };
+}
+
+void ProgressBar::printLine(const std::string& line) {
+  if (enabled_ && last_permille_ >= 0) std::fprintf(stderr, "\r\033[K");
+  std::fprintf(stderr, "%s\n", line.c_str());
+  if (enabled_ && last_permille_ >= 0) draw();
+  std::fflush(stderr);
+}
+
+void ProgressBar::draw() {
+  constexpr int kWidth = 30;
+  const int permille = last_permille_;
+  const int filled = permille * kWidth / 1000;
+  std::string eta;
+  if (show_eta_ && permille > 0) {
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    const auto left = static_cast<long>(elapsed * (1000 - permille) / permille + 0.5);
+    char buf[48];
+    if (left >= 3600)
+      std::snprintf(buf, sizeof buf, " %ldh%02ldm left", left / 3600, (left / 60) % 60);
+    else
+      std::snprintf(buf, sizeof buf, " %ldm%02lds left", left / 60, left % 60);
+    eta = buf;
+  }
+  std::fprintf(stderr, "\r\033[K%s [%.*s%*s] %3d%%%s %s", label_.c_str(), filled, "##############################",
+               kWidth - filled, "", permille / 10, eta.c_str(), last_step_.c_str());
+  std::fflush(stderr);
 }
 
 }  // namespace tilam::cli

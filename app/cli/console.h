@@ -1,6 +1,7 @@
 #pragma once
 // What the command line shares: exit codes, error lines, a progress bar.
 
+#include <chrono>
 #include <string>
 
 #include <CLI/CLI.hpp>
@@ -26,9 +27,10 @@ int runCommandLine(CLI::App& app, int argc, char** argv, const int& exit_code);
 
 /// A progress bar on stderr when stderr is a terminal (redrawn in place), nothing otherwise.
 /// `label` names the work ("simulate"). The bar is cleared when the object is destroyed.
+/// With `show_eta`, the bar also shows the time left, extrapolated from the time since it was made.
 class ProgressBar {
  public:
-  explicit ProgressBar(std::string label);
+  explicit ProgressBar(std::string label, bool show_eta = false);
   ~ProgressBar();
   ProgressBar(const ProgressBar&) = delete;
   ProgressBar& operator=(const ProgressBar&) = delete;
@@ -36,10 +38,19 @@ class ProgressBar {
   /// The callback to hand to library functions.
   ProgressCallback callback();
 
+  /// Prints `line` (and a line break) on stderr above the bar, and draws the bar again. Not thread-safe: callers
+  /// that report from several threads serialize their calls of this and the callback.
+  void printLine(const std::string& line);
+
  private:
+  void draw();
+
   std::string label_;
   bool enabled_;
+  bool show_eta_;
+  std::chrono::steady_clock::time_point start_;
   int last_permille_ = -1;
+  std::string last_step_;
 };
 
 }  // namespace tilam::cli
