@@ -1,15 +1,18 @@
 # tilam::io -- file formats and the session store. Its dependencies are private and small, so that `tilam`
 # starts fast: liblzf expands binary_compressed PCD files (pcd.cpp), libpng and libtiff encode the terrain
-# images (terrain_image.cpp), nlohmann-json reads and writes the JSON files.
+# images (terrain_image.cpp) and the study's heat maps, FreeType draws the heat maps' text (heatmap_image.cpp),
+# nlohmann-json reads and writes the JSON files.
 find_package(liblzf 3.6 REQUIRED)
 find_package(PNG 1.6 REQUIRED)
 find_package(TIFF 4.5 REQUIRED)
+find_package(Freetype 2.12 REQUIRED)
 
 tilam_library(io SOURCES
   src/atomic_file.cpp
   src/cloud_readers.cpp
   src/cloud_text.cpp
   src/csv_logs.cpp
+  src/heatmap_image.cpp
   src/json_document.cpp
   src/pcd.cpp
   src/ply.cpp
@@ -28,4 +31,4 @@ tilam_library(io SOURCES
 )
 target_link_libraries(tilam_io
   PUBLIC tilam::core
-  PRIVATE nlohmann_json::nlohmann_json liblzf::liblzf PNG::PNG TIFF::TIFF)
+  PRIVATE nlohmann_json::nlohmann_json liblzf::liblzf PNG::PNG TIFF::TIFF Freetype::Freetype)
