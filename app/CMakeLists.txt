@@ -30,9 +30,11 @@ add_executable(tilam
   cli/ground_command.cpp
   cli/info_command.cpp
   cli/merge_command.cpp
+  cli/pipeline_options.cpp
   cli/process_command.cpp
   cli/process_memory.cpp
   cli/simulate_command.cpp
+  cli/study_command.cpp
 )
 tilam_target_defaults(tilam)
 target_link_libraries(tilam PRIVATE tilam::core tilam::io tilam::drivers tilam::serial tilam::emulate tilam::capture

@@ -13,6 +13,7 @@ void addMergeCommand(CLI::App& app, int& exit_code);
 void addGroundCommand(CLI::App& app, int& exit_code);
 void addProcessCommand(CLI::App& app, int& exit_code);
 void addCompareCommand(CLI::App& app, int& exit_code);
+void addStudyCommand(CLI::App& app, int& exit_code);
 void addExportCommand(CLI::App& app, int& exit_code);
 void addLms200Command(CLI::App& app, int& exit_code);
 void addEmulateCommand(CLI::App& app, int& exit_code);

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   addGroundCommand(app, exit_code);
   addProcessCommand(app, exit_code);
   addCompareCommand(app, exit_code);
+  addStudyCommand(app, exit_code);
   addExportCommand(app, exit_code);
   addLms200Command(app, exit_code);
   addEmulateCommand(app, exit_code);
