@@ -165,21 +165,23 @@ Rgb8Pixel mix(const Rgb8Pixel& a, const Rgb8Pixel& b, double t) {
 
 double luminance(const Rgb8Pixel& p) { return 0.299 * p[0] + 0.587 * p[1] + 0.114 * p[2]; }
 
-// The colour bar's ticks within [1/limit, limit].
-std::vector<double> ticks(double limit) {
-  static constexpr double kCandidates[] = {0.1,  0.125, 1.0 / 6, 0.25, 1.0 / 3, 0.5, 2.0 / 3, 0.8, 1.0,
-                                           1.25, 1.5,   2.0,     3.0,  4.0,     6.0, 8.0,     10.0};
-  std::vector<double> out;
-  for (double t : kCandidates)
-    if (t >= 1.0 / limit - 1e-9 && t <= limit + 1e-9) out.push_back(t);
-  // Too many: keep 1, the ends and every other one.
-  while (out.size() > 9) {
-    std::vector<double> thin;
-    for (std::size_t i = 0; i < out.size(); ++i)
-      if (out[i] == 1.0 || i == 0 || i + 1 == out.size() || (i % 2) == (out.size() / 2) % 2) thin.push_back(out[i]);
-    if (thin.size() == out.size()) break;
-    out = thin;
+// The colour bar's ticks within [1/limit, limit], at least `min_gap` apart on a bar of `height` pixels (log scale):
+// 1, then outward from it.
+std::vector<double> ticks(double limit, int height, int min_gap) {
+  static constexpr double kCandidates[] = {0.1, 0.2, 1.0 / 3, 0.5, 2.0 / 3, 0.8, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0};
+  const auto y = [&](double t) { return (std::log(t) / std::log(limit) + 1.0) / 2.0 * height; };
+  std::vector<double> out = {1.0};
+  double last_up = y(1.0), last_down = y(1.0);
+  for (double t : kCandidates) {  // above 1, ascending
+    if (t <= 1.0 || t > limit + 1e-9) continue;
+    if (y(t) - last_up >= min_gap) out.push_back(t), last_up = y(t);
   }
+  for (auto it = std::rbegin(kCandidates); it != std::rend(kCandidates); ++it) {  // below 1, descending
+    const double t = *it;
+    if (t >= 1.0 || t < 1.0 / limit - 1e-9) continue;
+    if (last_down - y(t) >= min_gap) out.push_back(t), last_down = y(t);
+  }
+  std::sort(out.begin(), out.end());
   return out;
 }
 
@@ -248,7 +250,7 @@ Result<HeatmapImage> renderHeatmap(const HeatmapSpec& spec) {
         if (c.ratio && std::isfinite(*c.ratio) && *c.ratio > 0)
           largest = std::max(largest, std::exp(std::abs(std::log(*c.ratio))));
     limit = 10.0;
-    for (double candidate : {1.25, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 10.0})
+    for (double candidate : {1.25, 1.5, 2.0, 3.0, 5.0, 10.0})
       if (candidate >= largest - 1e-9) {
         limit = candidate;
         break;
@@ -320,7 +322,7 @@ Result<HeatmapImage> renderHeatmap(const HeatmapSpec& spec) {
     canvas.fill(bar_top + y, bar_x, 1, bar_w, p);
   }
   canvas.frame(bar_top, bar_x, bar_h, bar_w, 1, {90, 90, 90});
-  for (double t : ticks(limit)) {
+  for (double t : ticks(limit, bar_h, 18)) {
     const double u = (std::log(t) / log_limit + 1.0) / 2.0;
     const int y = bar_top + static_cast<int>(std::lround((1.0 - u) * (bar_h - 1)));
     canvas.fill(y, bar_x + bar_w, 1, 5, kInk);

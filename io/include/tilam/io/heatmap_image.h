@@ -66,7 +66,7 @@ struct HeatmapSpec {
   std::vector<std::string> row_labels;          ///< top row first
   std::vector<std::vector<HeatmapCell>> cells;  ///< [row][column], row_labels.size() x column_labels.size()
   /// The colour map saturates at limit_ratio and its inverse; 0: the largest |log ratio| of the cells, at least
-  /// 1.25, rounded up to a tick of the colour bar.
+  /// 1.25, rounded up to one of 1.25, 1.5, 2, 3, 5, 10.
   double limit_ratio = 0.0;
   /// The TrueType font; empty: findHeatmapFont("").
   std::string font_path;
