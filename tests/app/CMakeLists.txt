@@ -14,3 +14,13 @@ tilam_add_test(inspector_cli_tests
 target_compile_definitions(inspector_cli_tests PRIVATE TILAM_INSPECTOR="$<TARGET_FILE:tilam-inspector>"
                                                        TILAM_CLI="$<TARGET_FILE:tilam>")
 add_dependencies(inspector_cli_tests tilam-inspector tilam)
+
+# tilam study: its statistics (app/cli/study_stats.h, header-only) and the command on a small grid.
+find_package(PNG 1.6 REQUIRED)
+tilam_add_test(study_tests
+  SOURCES study_test.cpp
+  LIBS tilam::io PNG::PNG nlohmann_json::nlohmann_json
+  LABELS app)
+target_include_directories(study_tests PRIVATE ${PROJECT_SOURCE_DIR}/app)
+target_compile_definitions(study_tests PRIVATE TILAM_CLI="$<TARGET_FILE:tilam>")
+add_dependencies(study_tests tilam)

@@ -26,3 +26,10 @@ target_link_libraries(io_tests PRIVATE tilam::pcl)
 find_package(OpenCV REQUIRED COMPONENTS core imgcodecs)
 target_include_directories(io_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(io_tests PRIVATE opencv_core opencv_imgcodecs nlohmann_json::nlohmann_json)
+
+# The study's heat maps (heatmap_image.h), read back with libpng; no PCL or OpenCV, so it builds fast.
+find_package(PNG 1.6 REQUIRED)
+tilam_add_test(heatmap_tests
+  SOURCES heatmap_image_test.cpp
+  LIBS tilam::io PNG::PNG
+  LABELS io)
