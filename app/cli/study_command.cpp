@@ -442,7 +442,7 @@ std::string meanMatches(const StudyTables& t, const std::string& variant) {
     for (const auto& v : it->second)
       if (v) sum += *v, ++n;
   }
-  return n == 0 ? "?" : number(sum / n, 0);
+  return n == 0 ? "?" : formatFixed(sum / n, 1);
 }
 
 std::string studyMarkdown(const StudyTables& t, const json& sessions_info) {
