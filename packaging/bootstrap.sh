@@ -10,6 +10,7 @@ packages=(
   clang-14 libclang-rt-14-dev  # libFuzzer and the sanitizers of packaging/fuzz.sh
   # libraries
   libeigen3-dev libnanoflann-dev nlohmann-json3-dev libcli11-dev libtbb-dev liblzf-dev libpng-dev libtiff-dev
+  libfreetype-dev fonts-dejavu-core  # the text of tilam study's heat maps (FreeType, DejaVu Sans)
   libvtk9-dev libvtk9-qt-dev
   libpcl-dev     # the benchmark peers (tilam-bench-peers) and the oracle tests only
   libopencv-dev  # the tests' independent decoder of the terrain PNGs and TIFF
