@@ -100,7 +100,7 @@ double meanD(const json& session, const std::string& variant) {
   return NAN;
 }
 
-TEST(CliStudy, SmallGridRunsResumesAndRecomputesOnlyWhatIsMissing) {
+TEST(CliStudy, SmallGridRunsResumesRecomputesOnlyWhatIsMissingAndReportsFailedRuns) {
   const fs::path dir = scratch("study") / "out";
   CommandRun r = tilam("study --out " + quoted(dir) + " " + kGrid);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -204,6 +204,28 @@ TEST(CliStudy, SmallGridRunsResumesAndRecomputesOnlyWhatIsMissing) {
   const json s3 = readJson(dir / "study.json");
   EXPECT_EQ(s3["sessions"]["reused"].get<int>(), 2);
   EXPECT_EQ(s3["cells"], s["cells"]);  // the same tables
+
+  // A failed run (as a runs file records one): the tables leave it out, the study says so and exits 1.
+  json failed = readJson(dir / "runs" / files[0]);
+  for (json& run : failed["runs"])
+    if (run["variant"] == "icp-slam") run = {{"variant", "icp-slam"}, {"failed", true}, {"error", "injected failure"}};
+  { std::ofstream(dir / "runs" / files[0]) << failed.dump(); }
+  r = tilam("study --out " + quoted(dir) + " " + kGrid);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("1 runs failed"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("injected failure"), std::string::npos) << r.err;
+  const json s4 = readJson(dir / "study.json");
+  EXPECT_EQ(s4["sessions"]["failed_runs"].get<int>(), 1);
+  const json& cell = s4["cells"][0];
+  EXPECT_TRUE(cell["variants"]["icp-slam"]["mean_d_m"]["per_seed"][0].is_null());
+  for (const json& c : cell["comparisons"])
+    if (c["baseline"] == "icp-slam") {
+      EXPECT_EQ(c["n"].get<int>(), 1);
+      EXPECT_TRUE(c["spread_m"].is_null());
+      EXPECT_NEAR(c["ratio"].get<double>(), meanD(sessions[files[1]], "tilam") / meanD(sessions[files[1]], "icp-slam"),
+                  1e-12);
+    }
+  EXPECT_TRUE(tilam::test::readPngRgb(dir / "heatmap-icp-slam-constant.png"));
 }
 
 TEST(CliStudy, BadOptionsExitTwoNamingTheOption) {
