@@ -76,7 +76,8 @@ foreach(case_and_message
     "unused_link|tilam_drivers links tilam::io but no file of it includes a tilam/io/ header"
     "missing_link|tilam includes tilam/io/ \\(app/cli/main.cpp\\) but does not link tilam::io"
     "pcl_in_tilam|tilam links tilam::pcl: only tilam-bench-peers"
-    "qt_in_inspector|tilam_inspector links Qt5::Widgets: inspector must start and run without Qt")
+    "qt_in_inspector|tilam_inspector links Qt5::Widgets: inspector must start and run without Qt"
+    "freetype_in_drivers|tilam_drivers links Freetype::Freetype: only tilam::io may")
   string(REPLACE "|" ";" parts "${case_and_message}")
   list(GET parts 0 case)
   list(GET parts 1 expected)

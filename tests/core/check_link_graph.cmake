@@ -5,7 +5,9 @@
 #     -> io -> core);
 #   - core, io, drivers, live, foxglove, emulate, capture and inspector (the inspector's model, widgets/model) link no Qt,
 #     VTK, PCL or OpenCV; the `tilam` executable links no widgets, Qt (QtCore reaches it only through
-#     tilam::serial), VTK or PCL; only tilam-bench-peers links PCL (tilam::pcl).
+#     tilam::serial), VTK or PCL; only tilam-bench-peers links PCL (tilam::pcl);
+#   - only tilam::io links FreeType (the text of the study's heat maps, io/heatmap_image.h): one place draws text,
+#     and what links io gets it privately.
 # Usage: cmake -DROOT=<source dir> -DGRAPH=<link_graph.cmake> -P check_link_graph.cmake
 # GRAPH sets TARGETS and, per target T, T_DIRS (folders relative to ROOT) and T_LINKS (its LINK_LIBRARIES);
 # tests/core/CMakeLists.txt generates it from the real targets.
@@ -86,6 +88,9 @@ foreach(target IN LISTS TARGETS)
       if(lib MATCHES "^(Qt5::|VTK::|tilam::pcl$|pcl_|vtk|opencv_)")
         set(violations "${violations}\n  ${target} links ${lib}: ${own} must start and run without Qt, VTK, PCL or OpenCV")
       endif()
+    endif()
+    if(lib MATCHES "^Freetype::" AND NOT own STREQUAL "io")
+      set(violations "${violations}\n  ${target} links ${lib}: only tilam::io may (io/heatmap_image.h draws the text)")
     endif()
     if(lib STREQUAL "tilam::pcl" AND NOT target STREQUAL "tilam-bench-peers")
       set(violations "${violations}\n  ${target} links tilam::pcl: only tilam-bench-peers and the oracle tests may")
