@@ -1,6 +1,13 @@
 # Executables: thin wiring over the libraries. Each links exactly the layers it includes
 # (tests/core/check_link_graph.cmake checks it).
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/tilam/app/version.h @ONLY)
+# The source revision, refreshed at every build (cmake/SourceRevision.cmake).
+add_custom_target(tilam_source_revision
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/generated/tilam/app/source_revision.h
+          -P ${PROJECT_SOURCE_DIR}/cmake/SourceRevision.cmake
+  BYPRODUCTS ${CMAKE_CURRENT_BINARY_DIR}/generated/tilam/app/source_revision.h
+  COMMENT "Source revision")
 
 add_library(tilam_app_common INTERFACE)
 target_include_directories(tilam_app_common INTERFACE ${CMAKE_CURRENT_BINARY_DIR}/generated
@@ -37,6 +44,7 @@ add_executable(tilam
   cli/study_command.cpp
 )
 tilam_target_defaults(tilam)
+add_dependencies(tilam tilam_source_revision)
 target_link_libraries(tilam PRIVATE tilam::core tilam::io tilam::drivers tilam::serial tilam::emulate tilam::capture
                                     tilam_cli_common tilam_capture_cli
                                     CLI11::CLI11 TBB::tbb)

@@ -32,6 +32,7 @@
 #include "cli/console.h"
 #include "cli/pipeline_options.h"
 #include "cli/study_stats.h"
+#include "tilam/app/source_revision.h"
 #include "tilam/app/version.h"
 #include "tilam/core/format.h"
 #include "tilam/core/pipeline/pipeline.h"
@@ -209,6 +210,7 @@ json fingerprint(const Condition& c, const std::vector<Variant>& variants) {
   for (const Upgrade& u : upgrades()) ups.push_back(u.name);
   return {{"study_format_version", kStudyFormatVersion},
           {"tilam_version", TILAM_VERSION},
+          {"source_revision", TILAM_SOURCE_REVISION},
           {"scenario", kScenario},
           {"slip", c.slip},
           {"relief", c.relief},
@@ -453,6 +455,44 @@ std::string meanMatches(const StudyTables& t, const std::string& variant) {
   return n == 0 ? "?" : formatFixed(sum / n, 1);
 }
 
+// "ratio ± spread" in ratio units, bold when worse and italic when better beyond the spread; a dash without data.
+std::string ratioCell(const study::Paired& p) {
+  if (!p.ratio) return "—";
+  std::string cell = formatFixed(*p.ratio, 2);
+  if (p.spread) cell += " ± " + formatFixed(*p.spread / *p.mean_b, 2);
+  if (p.worse_beyond_spread) cell = "**" + cell + "**";
+  if (p.better_beyond_spread) cell = "_" + cell + "_";
+  return cell;
+}
+
+// Per upgrade, on its sub-grid: what it does to each method, and TILAM against the baselines when all have it.
+std::string upgradesMarkdown(const StudyTables& t) {
+  std::string md;
+  for (const Upgrade& u : upgrades()) {
+    const std::string x = std::string("+") + u.name;
+    const std::vector<std::pair<std::string, std::string>> columns = {
+        {"tilam" + x, "tilam"},
+        {"tilam-no-terrain-update" + x, "tilam-no-terrain-update"},
+        {"icp-slam" + x, "icp-slam"},
+        {"tilam" + x, "tilam-no-terrain-update" + x},
+        {"tilam" + x, "icp-slam" + x}};
+    std::string rows;
+    for (const CellData& c : t.cells) {
+      if (!c.upgrade_cell || !c.mean_d.count("tilam" + x)) continue;
+      rows += "| " + c.key.slip_model + " | " + reliefText(c.key.relief) + " | " + slipText(c.key.slip) + " |";
+      for (const auto& [a, b] : columns) rows += " " + ratioCell(compare(c, a, b)) + " |";
+      rows += "\n";
+    }
+    if (rows.empty()) continue;
+    md += std::string("\n### Upgrade ") + u.name + ": " + u.description +
+          "\n\nMean error ratios (± spread) on the upgrade sub-grid.\n\n";
+    md += "| slip model | relief | slip |";
+    for (const auto& [a, b] : columns) md += " " + a + " / " + b + " |";
+    md += "\n|---|---|---|---|---|---|---|---|\n" + rows;
+  }
+  return md.empty() ? md : "\n## Estimator upgrades\n" + md;
+}
+
 std::string studyMarkdown(const StudyTables& t, const json& sessions_info) {
   std::string md = "# Operating-envelope study: where does the terrain aid pay?\n\n";
   md += "Scenario `paper` (a scan every 3 m; TILAM uses every other one), seeds " + seedsText(t.seeds) + "; " +
@@ -494,17 +534,7 @@ std::string studyMarkdown(const StudyTables& t, const json& sessions_info) {
         md += "| " + reliefText(relief) + " |";
         for (double slip : t.slips) {
           const CellData* c = t.find(model, relief, slip);
-          const study::Paired p = c ? compare(*c, "tilam", b) : study::Paired{};
-          std::string cell;
-          if (p.ratio) {
-            cell = formatFixed(*p.ratio, 2);
-            if (p.spread) cell += " ± " + formatFixed(*p.spread / *p.mean_b, 2);
-            if (p.worse_beyond_spread) cell = "**" + cell + "**";
-            if (p.better_beyond_spread) cell = "_" + cell + "_";
-          } else {
-            cell = "—";
-          }
-          md += " " + cell + " |";
+          md += " " + ratioCell(c ? compare(*c, "tilam", b) : study::Paired{}) + " |";
         }
         md += "\n";
       }
@@ -521,20 +551,23 @@ std::string studyMarkdown(const StudyTables& t, const json& sessions_info) {
     md += "\n" + rule2 + "\n";
     for (const std::string& v : variants) {
       for (double relief : t.reliefs) {
-        md += "| " + v + " | " + reliefText(relief) + " |";
+        std::string row = "| " + v + " | " + reliefText(relief) + " |";
+        bool any = false;  // the upgrades' variants run on a sub-grid only: no row of dashes
         for (double slip : t.slips) {
           const CellData* c = t.find(model, relief, slip);
           std::string cell = "—";
           if (c && c->mean_d.count(v)) {
             const study::Summary s = study::summarize(c->mean_d.at(v));
             if (s.mean) cell = formatFixed(*s.mean, 3) + (s.sd ? " ± " + formatFixed(*s.sd, 3) : std::string());
+            any = any || s.mean.has_value();
           }
-          md += " " + cell + " |";
+          row += " " + cell + " |";
         }
-        md += "\n";
+        if (any) md += row + "\n";
       }
     }
   }
+  md += upgradesMarkdown(t);
   md +=
       "\nHeat maps: `heatmap-<baseline>-<slip model>.png` (rows relief, columns slip; blue: TILAM better, red: "
       "worse; framed: beyond the spread). Per-session results: `runs/`.\n";
@@ -812,9 +845,10 @@ void addStudyCommand(CLI::App& app, int& exit_code) {
       "slip model the ratio tables and the absolute errors); heatmap-<baseline>-<slip model>.png.\n"
       "\n"
       "Resuming: a session whose runs file exists with the same fingerprint (condition, seed, variants, tilam\n"
-      "version) is reused, so a study that was stopped (Ctrl-C, a kill: only complete files are left) or grown by\n"
-      "more seeds or cells goes on where it was; --force recomputes everything. A failed run is recorded and the\n"
-      "study goes on; the exit code is then 1.");
+      "version and source revision: results of other code are not reused) is reused, so a study that was\n"
+      "stopped (Ctrl-C, a kill: only complete files are left) or grown by more seeds or cells goes on where it\n"
+      "was; --force recomputes everything. A failed run is recorded and the study goes on; the exit code is\n"
+      "then 1.");
   cmd->add_option("--out", o->out, "Study directory (created; runs/ inside it)")->required();
   cmd->add_option("--slips", o->slips, "Encoder slip F values, 1 sigma as a fraction of the speed (--slip of simulate)")
       ->delimiter(',')

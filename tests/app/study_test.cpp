@@ -88,7 +88,19 @@ TEST(StudyStats, WorseOrBetterOnlyBeyondTheSpread) {
 
 const std::vector<std::string> kVariants = {"tilam", "tilam-no-terrain-update", "icp-slam", "odometry"};
 const std::vector<std::string> kBaselines = {"icp-slam", "tilam-no-terrain-update", "odometry"};
-const std::string kGrid = "--slips 0.03,0.2 --reliefs 1 --slip-models constant --seeds 1,2 --jobs 2";
+// The upgrades run on slip 0.20 only: the sessions at 0.03 have the four base variants, those at 0.20 each
+// upgrade's as well.
+const std::string kGrid =
+    "--slips 0.03,0.2 --reliefs 1 --slip-models constant --seeds 1,2 --jobs 2 --upgrade-slips 0.2 --upgrade-reliefs 1";
+const std::vector<std::string> kUpgrades = {"scale", "smooth", "scale-smooth"};
+
+std::vector<std::string> variantsAt(const std::string& slip) {
+  std::vector<std::string> v = kVariants;
+  if (slip == "0.20")
+    for (const std::string& u : kUpgrades)
+      for (const std::string& base : kVariants) v.push_back(base + "+" + u);
+  return v;
+}
 
 json readJson(const fs::path& p) { return json::parse(slurp(p)); }
 
@@ -116,10 +128,11 @@ TEST(CliStudy, SmallGridRunsResumesRecomputesOnlyWhatIsMissingAndReportsFailedRu
   for (const std::string& f : files) {
     ASSERT_TRUE(fs::exists(dir / "runs" / f)) << f;
     const json j = readJson(dir / "runs" / f);
-    ASSERT_EQ(j["runs"].size(), kVariants.size()) << f;
-    for (std::size_t i = 0; i < kVariants.size(); ++i) {
+    const std::vector<std::string> expected = variantsAt(f.substr(4, 4));
+    ASSERT_EQ(j["runs"].size(), expected.size()) << f;
+    for (std::size_t i = 0; i < expected.size(); ++i) {
       const json& run = j["runs"][i];
-      EXPECT_EQ(run["variant"], kVariants[i]);
+      EXPECT_EQ(run["variant"], expected[i]);
       EXPECT_FALSE(run["failed"].get<bool>()) << run.dump();
       EXPECT_GT(run["mean_d_m"].get<double>(), 0.0);
       EXPECT_GE(run["max_d_m"].get<double>(), run["mean_d_m"].get<double>());
@@ -139,6 +152,12 @@ TEST(CliStudy, SmallGridRunsResumesRecomputesOnlyWhatIsMissingAndReportsFailedRu
   EXPECT_EQ(s["sessions"]["reused"].get<int>(), 0);
   ASSERT_EQ(s["cells"].size(), 2U);
   const std::string md = slurp(dir / "study.md");
+  // The upgrades' section: each upgrade against its base, on the one upgrade cell.
+  EXPECT_NE(md.find("## Estimator upgrades"), std::string::npos) << md;
+  for (const std::string& u : kUpgrades)
+    EXPECT_NE(md.find("| tilam+" + u + " / tilam |"), std::string::npos) << u << "\n" << md;
+  EXPECT_NE(md.find("| constant | 1 | 0.20 |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("| constant | 1 | 0.03 |"), std::string::npos) << md;
   for (std::size_t c = 0; c < 2; ++c) {
     const json& cell = s["cells"][c];
     const std::string slip = c == 0 ? "0.03" : "0.20";
