@@ -24,6 +24,7 @@ tilam_library(core SOURCES
   src/scan.cpp
   src/session.cpp
   src/terrain/local_fit.cpp
+  src/terrain/observability.cpp
   src/terrain/paper_terrain_model.cpp
   src/terrain/surface_terrain_model.cpp
   src/terrain/terrain_mesh.cpp

@@ -3,12 +3,15 @@
 #include "tilam/core/localization/ekf.h"
 
 #include <cmath>
+#include <functional>
 #include <random>
 
 #include <gtest/gtest.h>
 #include <Eigen/Eigenvalues>
 
 #include "tilam/core/pipeline/pipeline.h"
+#include "tilam/core/terrain/observability.h"
+#include "tilam/core/terrain/surface_terrain_model.h"
 
 namespace tilam {
 namespace {
@@ -470,6 +473,165 @@ TEST(Ekf, RegistrationCovarianceMapsThroughTheLaserMount) {
   EXPECT_TRUE(stateCovarianceFromRegistration(r, T_B_L));
   r.num_inliers = kMinRegistrationInliers - 1;
   EXPECT_FALSE(stateCovarianceFromRegistration(r, T_B_L));
+}
+
+// --- Observability of position from the terrain (terrain/observability.h) ---
+
+// The closed form of AnalyticTerrain's information: a point robot with pitch = -atan(grad . h) and
+// roll = atan(grad . l) has d pitch / d(x, y) = -H h / (1 + (grad . h)^2) and d roll / d(x, y) = H l / (1 +
+// (grad . l)^2), H the Hessian of z = a sin(x / L) cos(y / L) + tilt . (x, y), with the EKF's noise: the mock's
+// sigmas (pitch 0.002, roll 0.003) plus the floor in quadrature.
+TEST(Observability, AnalyticTerrainMatchesTheClosedFormOfItsDerivatives) {
+  const double a = 0.4, L = 2.0, tx = 0.15, ty = -0.05;  // AnalyticTerrain's constants
+  const AnalyticTerrain terrain;
+  EkfSettings settings;
+  settings.terrain_min_angle_sigma_rad = 0.004;
+  const double rp = 0.002 * 0.002 + 0.004 * 0.004, rr = 0.003 * 0.003 + 0.004 * 0.004;
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> pos(-6.0, 6.0), yaw(-M_PI, M_PI);
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Vector2d p(pos(rng), pos(rng));
+    const double psi = yaw(rng);
+    const double sx = std::sin(p.x() / L), cx = std::cos(p.x() / L), sy = std::sin(p.y() / L), cy = std::cos(p.y() / L);
+    const Eigen::Vector2d grad(a * cx * cy / L + tx, -a * sx * sy / L + ty);
+    Eigen::Matrix2d H;
+    H << -a * sx * cy / (L * L), -a * cx * sy / (L * L), -a * cx * sy / (L * L), -a * sx * cy / (L * L);
+    const Eigen::Vector2d h(std::cos(psi), std::sin(psi)), l(-std::sin(psi), std::cos(psi));
+    const Eigen::Vector2d dpitch = -H * h / (1.0 + std::pow(grad.dot(h), 2));
+    const Eigen::Vector2d droll = H * l / (1.0 + std::pow(grad.dot(l), 2));
+    const Eigen::Matrix2d expected = dpitch * dpitch.transpose() / rp + droll * droll.transpose() / rr;
+    const auto o = terrainObservability(terrain, p, psi, settings);
+    ASSERT_TRUE(o);
+    EXPECT_LT((o->information - expected).norm(), 1e-9 * expected.norm() + 1e-9) << "trial " << trial;
+    EXPECT_NEAR(o->along_information, h.dot(expected * h), 1e-9 * expected.norm() + 1e-9);
+    EXPECT_NEAR(o->along_sigma_m, 1.0 / std::sqrt(h.dot(expected * h)), 1e-6 * o->along_sigma_m);
+    // The eigen-decomposition reassembles I.
+    const Eigen::Matrix2d V = o->eigenvectors;
+    EXPECT_LT((V * o->eigenvalues.asDiagonal() * V.transpose() - o->information).norm(), 1e-9 * expected.norm());
+    EXPECT_LE(o->eigenvalues[0], o->eigenvalues[1]);
+  }
+  // The floor is part of the noise: a larger one gives less information, by exactly the noise ratio here.
+  EkfSettings loose = settings;
+  loose.terrain_min_angle_sigma_rad = 0.04;
+  const auto tight = terrainObservability(terrain, {1.0, 2.0}, 0.3, settings);
+  const auto wide = terrainObservability(terrain, {1.0, 2.0}, 0.3, loose);
+  ASSERT_TRUE(tight && wide);
+  EXPECT_LT(wide->along_information, 0.02 * tight->along_information);
+  EXPECT_FALSE(terrainObservability(terrain, {60.0, 0.0}, 0.0, settings));  // outside the mock's area
+}
+
+// A surface model on stored grid data z = f(x, y), every node measured with the given slope sigma.
+SurfaceTerrainModel gridModel(const std::function<double(double, double)>& f, double slope_sigma_rad) {
+  SurfaceTerrainGrid g;
+  g.origin_W = {-10.0, -10.0};
+  g.cell_size_m = 0.5;
+  g.nx = g.ny = 41;
+  const std::size_t n = g.size();
+  g.height_m.resize(n);
+  g.state.assign(n, TerrainNodeState::Measured);
+  g.fit_rms_m.assign(n, 0.01);
+  g.point_count.assign(n, 50);
+  g.height_sigma_m.assign(n, 0.005);
+  g.slope_sigma_rad.assign(n, slope_sigma_rad);
+  for (int j = 0; j < g.ny; ++j)
+    for (int i = 0; i < g.nx; ++i) {
+      const Eigen::Vector2d p = g.nodePosition(i, j);
+      g.height_m[g.index(i, j)] = f(p.x(), p.y());
+    }
+  auto model = SurfaceTerrainModel::fromGrid(std::move(g), RobotGeometry{}, SurfaceTerrainSettings{});
+  EXPECT_TRUE(model) << model.message();
+  return std::move(model).value();
+}
+
+TEST(Observability, APlaneTellsNothing) {
+  // A constant slope gives the same attitude everywhere: zero information, infinite sigmas, the map too.
+  const SurfaceTerrainModel plane = gridModel([](double x, double y) { return 0.17 * x - 0.08 * y + 1.0; }, 0.002);
+  const EkfSettings settings;
+  for (double yaw : {0.0, 0.7, 2.0, -2.5}) {
+    const auto o = terrainObservability(plane, {1.3, -2.1}, yaw, settings);
+    ASSERT_TRUE(o);
+    EXPECT_LT(o->information.norm(), 1e-12);
+    EXPECT_TRUE(std::isinf(o->along_sigma_m));
+    EXPECT_TRUE(std::isinf(o->across_sigma_m));
+    EXPECT_TRUE(std::isinf(o->along_marginal_sigma_m));
+  }
+  const ObservabilityMap map = observabilityMap(
+      plane, [](const Eigen::Vector2d&) { return 0.4; }, settings, 8);
+  ASSERT_EQ(map.size(), plane.grid().size());
+  std::size_t covered = 0;
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    if (std::isnan(map.along_information[k])) continue;
+    ++covered;
+    EXPECT_LT(map.best_along_information[k], 1e-12);
+  }
+  EXPECT_GT(covered, map.size() / 2);
+}
+
+// The surface model's footprint on a quadratic z = g0 . p + p^T H p / 2: the least-squares plane through the
+// 3 x 3 samples has the gradient at the footprint's centre c = p + (l/2) h (the quadratic terms are even about it
+// or orthogonal to the plane's columns), so c1 = grad(c) . h, c2 = grad(c) . l, pitch = -atan(c1),
+// roll = atan(c2 cos(pitch)), and d grad(c) / d p = H.
+TEST(Observability, SurfaceModelOnAQuadraticMatchesTheFootprintClosedForm) {
+  const Eigen::Vector2d g0(0.12, -0.05);
+  Eigen::Matrix2d H;
+  H << 0.06, 0.02, 0.02, -0.03;
+  const SurfaceTerrainModel model = gridModel(
+      [&](double x, double y) {
+        const Eigen::Vector2d p(x, y);
+        return g0.dot(p) + 0.5 * p.dot(H * p);
+      },
+      0.003);
+  const EkfSettings settings;
+  const double r = 0.003 * 0.003 + settings.terrain_min_angle_sigma_rad * settings.terrain_min_angle_sigma_rad;
+  const double l_half = RobotGeometry{}.footprint_length_m / 2.0;
+  for (double yaw : {0.0, 0.5, 1.6, -2.2}) {
+    for (const Eigen::Vector2d& p :
+         {Eigen::Vector2d(0.3, -0.4), Eigen::Vector2d(-3.1, 2.7), Eigen::Vector2d(4.0, 1.0)}) {
+      const Eigen::Vector2d h(std::cos(yaw), std::sin(yaw)), l(-h.y(), h.x());
+      const Eigen::Vector2d grad = g0 + H * (p + l_half * h);
+      const double c1 = grad.dot(h), c2 = grad.dot(l);
+      const double pitch = -std::atan(c1);
+      const Eigen::Vector2d dpitch = -H * h / (1.0 + c1 * c1);
+      const double cp = std::cos(pitch);
+      const Eigen::Vector2d droll = (cp * H * l - c2 * std::sin(pitch) * dpitch) / (1.0 + std::pow(c2 * cp, 2));
+      const Eigen::Matrix2d expected = (dpitch * dpitch.transpose() + droll * droll.transpose()) / r;
+      const auto o = terrainObservability(model, p, yaw, settings);
+      ASSERT_TRUE(o);
+      EXPECT_LT((o->information - expected).norm(), 1e-6 * expected.norm()) << "yaw " << yaw << " at " << p.transpose();
+    }
+  }
+}
+
+TEST(Observability, RotatingTheHeadingRotatesTheSplitConsistently) {
+  // Decomposition alone: the along information at yaw + 90 deg is the across information at yaw, along + across
+  // is the trace whatever the heading, and the eigenvalues do not depend on it.
+  Eigen::Matrix2d I;
+  I << 900.0, 300.0, 300.0, 200.0;
+  for (double yaw = -3.0; yaw < 3.2; yaw += 0.37) {
+    const TerrainObservability a = decomposeInformation(I, yaw), b = decomposeInformation(I, yaw + M_PI / 2.0);
+    EXPECT_NEAR(b.along_information, a.across_information, 1e-9);
+    EXPECT_NEAR(b.across_information, a.along_information, 1e-9);
+    EXPECT_NEAR(a.along_information + a.across_information, I.trace(), 1e-9);
+    EXPECT_LT((a.eigenvalues - decomposeInformation(I, 0.0).eigenvalues).norm(), 1e-9);
+    // The marginal sigma (cross-track free) is never below the conditional one.
+    EXPECT_GE(a.along_marginal_sigma_m, a.along_sigma_m - 1e-12);
+  }
+  // A rotationally symmetric surface (z = k r^2): turning both the position and the heading about the axis gives
+  // the same along/across split, and the information matrix turns with them (I' = Q I Q^T).
+  const SurfaceTerrainModel bowl = gridModel([](double x, double y) { return 0.02 * (x * x + y * y); }, 0.002);
+  const EkfSettings settings;
+  const Eigen::Vector2d p(2.5, 1.0);
+  const double yaw = 0.3;
+  const auto o = terrainObservability(bowl, p, yaw, settings);
+  ASSERT_TRUE(o);
+  for (double turn : {0.4, 1.3, 2.9, -1.9}) {
+    const Eigen::Matrix2d Q = Eigen::Rotation2Dd(turn).toRotationMatrix();
+    const auto r = terrainObservability(bowl, Q * p, yaw + turn, settings);
+    ASSERT_TRUE(r);
+    EXPECT_NEAR(r->along_information, o->along_information, 1e-6 * o->information.norm()) << turn;
+    EXPECT_NEAR(r->across_information, o->across_information, 1e-6 * o->information.norm()) << turn;
+    EXPECT_LT((r->information - Q * o->information * Q.transpose()).norm(), 1e-6 * o->information.norm()) << turn;
+  }
 }
 
 }  // namespace

@@ -191,8 +191,8 @@ double PoseEkf::updateAttitude(const EulerZYX& m) {
   return update(y, H, R);
 }
 
-std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfState& s,
-                                                                     const TerrainModel& model) const {
+std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfState& s, const TerrainModel& model,
+                                                                     const EkfSettings& settings) {
   const std::optional<TerrainPrediction> p = model.predict(s.head<3>(), s[kStateYaw]);
   if (!p) return std::nullopt;
   // Rows of the prediction: yaw, pitch, roll, z; columns of its Jacobian: x, y, z, yaw.
@@ -213,7 +213,7 @@ std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfSt
     c.residual[row] = q == 3 ? value : wrapAngle(value);
     c.jacobian(row, state_of_row[q]) = 1.0;
     for (int k = 0; k < 4; ++k) c.jacobian(row, state_of_column[k]) -= p->jacobian(q, k);
-    const double floor = q == 3 ? settings_.terrain_min_height_sigma_m : settings_.terrain_min_angle_sigma_rad;
+    const double floor = q == 3 ? settings.terrain_min_height_sigma_m : settings.terrain_min_angle_sigma_rad;
     c.noise(row, row) = p->sigma[q] * p->sigma[q] + floor * floor;
     ++row;
   }

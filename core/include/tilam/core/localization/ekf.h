@@ -172,7 +172,13 @@ class PoseEkf {
     Eigen::MatrixXd noise;
   };
   /// Empty when the model does not cover s.
-  std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model) const;
+  std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model) const {
+    return terrainConstraint(s, model, settings_);
+  }
+  /// The same under `settings` (its terrain floors), without a filter: what terrain/observability.h uses, so that
+  /// its information is that of the constraint the filter applies.
+  static std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model,
+                                                            const EkfSettings& settings);
 
  private:
   // Kalman update with innovation y = z - h(s) (angles already wrapped), H = dh/ds, noise R. Returns y^T S^-1 y.
