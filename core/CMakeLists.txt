@@ -12,6 +12,7 @@ tilam_library(core SOURCES
   src/pipeline/map_util.cpp
   src/pipeline/pipeline.cpp
   src/pipeline/report.cpp
+  src/pipeline/run_observability.cpp
   src/pipeline/terrain_profile.cpp
   src/point_cloud.cpp
   src/registration/kdtree.cpp

@@ -1,6 +1,8 @@
 #include "tilam/io/results_store.h"
 
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <string>
 #include <system_error>
 
@@ -104,6 +106,47 @@ json scanJson(const ScanOutcome& s) {
   return j;
 }
 
+// JSON has no infinity: an uninformative sigma is null.
+json finiteOrNull(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
+
+// The observability section (core/pipeline/run_observability.h): per interval and per constraint place, a few
+// dozen rows for a 15 m run.
+json observabilityJson(const RunObservability& o, const EkfSettings& ekf) {
+  json intervals = json::array();
+  for (const IntervalObservability& i : o.intervals) {
+    json row = {
+        {"interval", i.interval},
+        {"t0_s", i.t0_s},
+        {"t1_s", i.t1_s},
+        {"terrain_scan", i.terrain_scan_index},
+        {"distance_m", i.distance_m},
+        {"constraints", i.constraints},
+        {"terrain_information_xx_xy_yy", json::array({i.information(0, 0), i.information(0, 1), i.information(1, 1)})},
+        {"terrain_along_information", i.terrain_along_information},
+        {"terrain_along_sigma_m", finiteOrNull(i.terrain_along_sigma_m)},
+        {"odometry_drift_sigma_m", i.odometry_drift_sigma_m},
+        {"ekf_position_sigma_m", i.ekf_position_sigma_m},
+        {"ekf_along_sigma_m", i.ekf_along_sigma_m}};
+    if (i.along_error_m) row["along_error_m"] = *i.along_error_m;
+    intervals.push_back(row);
+  }
+  json samples = json::array();
+  for (const ObservabilitySample& s : o.samples)
+    samples.push_back({{"t_s", s.t_s},
+                       {"xy_W", json::array({s.xy_W.x(), s.xy_W.y()})},
+                       {"yaw_rad", s.yaw_rad},
+                       {"along_information", s.along_information},
+                       {"along_sigma_m", finiteOrNull(s.along_sigma_m)},
+                       {"across_sigma_m", finiteOrNull(s.across_sigma_m)}});
+  return {{"terrain_update_spacing_m", ekf.terrain_update_spacing_m},
+          {"terrain_min_angle_sigma_rad", ekf.terrain_min_angle_sigma_rad},
+          {"slip_fraction", ekf.slip_fraction},
+          {"slip_correlation_time_s", ekf.slip_correlation_time_s},
+          {"speed_noise_m_s", ekf.speed_noise_m_s},
+          {"intervals", intervals},
+          {"constraints", samples}};
+}
+
 }  // namespace
 
 fs::path runResultsDirectory(const fs::path& session_dir, const std::string& variant) {
@@ -197,6 +240,7 @@ std::string formatReportJson(const ProcessReport& r) {
   for (const TerrainModelRecord& t : r.terrain_models)
     terrain.push_back({{"scan", t.scan_index}, {"kind", t.kind}, {"build_s", t.build_s}});
   j["terrain_models"] = terrain;
+  j["observability"] = observabilityJson(r.observability, s.ekf);
   return j.dump(2) + "\n";
 }
 
@@ -522,7 +566,89 @@ Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map
   return Status::ok();
 }
 
+// A sigma that may be null (infinite).
+Status sigmaOrInfinity(const JsonDocument& doc, const ObjectReader& o, const char* key, double& out) {
+  auto v = o.member(key);
+  if (!v) return v.error();
+  if ((*v)->is_null()) {
+    out = std::numeric_limits<double>::infinity();
+    return Status::ok();
+  }
+  return doc.number(**v, o.childPath(key), out);
+}
+
+Result<std::vector<ObjectReader>> nestedObjectArray(const JsonDocument& doc, const ObjectReader& parent,
+                                                    const nlohmann::json& parent_value, const char* key) {
+  auto v = parent.member(key);
+  if (!v) return v.error();
+  const std::string path = parent.childPath(key);
+  TILAM_RETURN_IF_ERROR(doc.expectArray(**v, path));
+  std::vector<ObjectReader> out;
+  const nlohmann::json& array = parent_value[key];
+  for (std::size_t k = 0; k < array.size(); ++k) {
+    const std::string element = JsonDocument::element(path, k);
+    TILAM_RETURN_IF_ERROR(doc.expectObject(array[k], element));
+    out.emplace_back(doc, array[k], element);
+  }
+  return out;
+}
+
 }  // namespace
+
+Result<std::optional<RunObservability>> readReportObservability(const fs::path& path) {
+  auto text = readWholeFile(path);
+  if (!text) return text.error();
+  auto parsed = JsonDocument::parse(*text, path.string());
+  if (!parsed) return parsed.error();
+  const JsonDocument& doc = *parsed;
+  TILAM_RETURN_IF_ERROR(doc.expectObject(doc.root(), ""));
+  const ObjectReader top(doc, doc.root(), "");
+  TILAM_RETURN_IF_ERROR(top.exactString("format", "tilam-report"));
+  // Reports written before the section have none; that is not an error.
+  if (!doc.root().contains("observability")) return std::optional<RunObservability>();
+  auto section = top.object("observability");
+  if (!section) return section.error();
+  const nlohmann::json& value = doc.root()["observability"];
+  RunObservability out;
+  auto intervals = nestedObjectArray(doc, *section, value, "intervals");
+  if (!intervals) return intervals.error();
+  for (const ObjectReader& o : *intervals) {
+    IntervalObservability i;
+    TILAM_RETURN_IF_ERROR(o.integer("interval", i.interval));
+    TILAM_RETURN_IF_ERROR(o.number("t0_s", i.t0_s));
+    TILAM_RETURN_IF_ERROR(o.number("t1_s", i.t1_s));
+    TILAM_RETURN_IF_ERROR(o.integer("terrain_scan", i.terrain_scan_index));
+    TILAM_RETURN_IF_ERROR(o.number("distance_m", i.distance_m));
+    TILAM_RETURN_IF_ERROR(readSize(o, "constraints", i.constraints));
+    double xx_xy_yy[3];
+    TILAM_RETURN_IF_ERROR(o.numbers("terrain_information_xx_xy_yy", 3, xx_xy_yy));
+    i.information << xx_xy_yy[0], xx_xy_yy[1], xx_xy_yy[1], xx_xy_yy[2];
+    TILAM_RETURN_IF_ERROR(o.number("terrain_along_information", i.terrain_along_information));
+    TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "terrain_along_sigma_m", i.terrain_along_sigma_m));
+    TILAM_RETURN_IF_ERROR(o.number("odometry_drift_sigma_m", i.odometry_drift_sigma_m));
+    TILAM_RETURN_IF_ERROR(o.number("ekf_position_sigma_m", i.ekf_position_sigma_m));
+    TILAM_RETURN_IF_ERROR(o.number("ekf_along_sigma_m", i.ekf_along_sigma_m));
+    if (value["intervals"][out.intervals.size()].contains("along_error_m")) {
+      double e = 0.0;
+      TILAM_RETURN_IF_ERROR(o.number("along_error_m", e));
+      i.along_error_m = e;
+    }
+    out.intervals.push_back(i);
+  }
+  auto samples = nestedObjectArray(doc, *section, value, "constraints");
+  if (!samples) return samples.error();
+  for (const ObjectReader& o : *samples) {
+    ObservabilitySample s;
+    TILAM_RETURN_IF_ERROR(o.number("t_s", s.t_s));
+    TILAM_RETURN_IF_ERROR(o.numbers("xy_W", 2, s.xy_W.data()));
+    TILAM_RETURN_IF_ERROR(o.number("yaw_rad", s.yaw_rad));
+    TILAM_RETURN_IF_ERROR(o.number("along_information", s.along_information));
+    TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "along_sigma_m", s.along_sigma_m));
+    TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "across_sigma_m", s.across_sigma_m));
+    out.samples.push_back(s);
+  }
+  return std::optional<RunObservability>(std::move(out));
+}
 
 Result<PipelineResult> readRunResults(const fs::path& dir) {
   std::error_code ec;

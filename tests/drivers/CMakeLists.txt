@@ -104,3 +104,10 @@ target_link_libraries(driver_asan_tests PRIVATE tilam::core tilam::io Qt5::Seria
 gtest_discover_tests(driver_asan_tests TEST_PREFIX "asan." DISCOVERY_TIMEOUT 60
                      PROPERTIES LABELS "drivers;asan"
                                 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+
+# The terrain's observability of position (core) on simulated sessions: the node map against the true surface,
+# report.json's section, the EKF's along-track consistency at the markers.
+tilam_add_test(observability_sim_tests
+  SOURCES observability_sim_test.cpp
+  LIBS tilam::drivers tilam::io nlohmann_json::nlohmann_json
+  LABELS drivers)

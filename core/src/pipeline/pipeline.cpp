@@ -441,6 +441,7 @@ struct OnlinePipeline::Impl {
   void record(double t_s) {
     result.trajectory.push_back({t_s, ekf->pose()});
     result.position_sigma_m.push_back(std::sqrt(ekf->covariance().topLeftCorner<3, 3>().trace()));
+    result.position_covariance_xy_m2.push_back(ekf->covariance().topLeftCorner<2, 2>());
     if (settings.smooth) {
       tick.t_s = t_s;
       tick.filtered = ekf->state();
@@ -463,9 +464,11 @@ struct OnlinePipeline::Impl {
     const std::vector<SmoothedStep> smoothed = smoothFixedInterval(filter_steps);
     result.filter_trajectory = result.trajectory;
     result.filter_position_sigma_m = result.position_sigma_m;
+    result.filter_position_covariance_xy_m2 = result.position_covariance_xy_m2;
     for (std::size_t k = 0; k < smoothed.size() && k < result.trajectory.size(); ++k) {
       result.trajectory[k].T_W_B = poseFromState(smoothed[k].state.head<6>());
       result.position_sigma_m[k] = std::sqrt(smoothed[k].covariance.topLeftCorner<3, 3>().trace());
+      result.position_covariance_xy_m2[k] = smoothed[k].covariance.topLeftCorner<2, 2>();
     }
     filter_steps.clear();
     filter_steps.shrink_to_fit();

@@ -39,6 +39,7 @@ ProcessReport makeReport(const Session& session, const PipelineResult& result) {
     r.terrain_models.push_back({terrain.scan_index, std::string(terrain.model().kind()), terrain.build_s});
   if (!session.markers.empty()) r.markers = markerErrors(result.trajectory, session.markers);
   if (session.ground_truth.size() >= 2) r.trajectory_errors = trajectoryErrors(result.trajectory, session.ground_truth);
+  r.observability = runObservability(result, session.ground_truth);
 
   TimingTable& t = r.timing;
   for (const IntervalOutcome& interval : result.intervals) {

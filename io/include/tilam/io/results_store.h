@@ -17,6 +17,7 @@
 // sees a half-written result, and a failed write leaves the previous results untouched.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 
 #include "tilam/core/pipeline/pipeline.h"
@@ -50,5 +51,9 @@ std::string formatReportMarkdown(const ProcessReport& report);
 /// quaternion). Errors name the file and the place: a missing or truncated file, a bad key, a report.json of
 /// another format version ("re-run tilam process"), a map.pcd whose size differs from report.json's. Thread-safe.
 Result<PipelineResult> readRunResults(const std::filesystem::path& dir);
+
+/// The "observability" section of a report.json (core/pipeline/run_observability.h; infinite sigmas are stored as
+/// null); empty for reports written before it had one. Errors name the file and the place.
+Result<std::optional<RunObservability>> readReportObservability(const std::filesystem::path& report_json);
 
 }  // namespace tilam

@@ -149,9 +149,13 @@ struct PipelineResult {
   PipelineSettings settings;             ///< as run (with the session's sensor sigmas when copied)
   Trajectory trajectory;                 ///< EKF pose at every IMU tick, on the session clock
   std::vector<double> position_sigma_m;  ///< sqrt(trace of the position covariance) at each pose
+  /// The x-y block of the position covariance at each pose (m^2): the along-track sigma at a pose is
+  /// sqrt(h^T C h) with h its heading (pipeline/run_observability.h).
+  std::vector<Eigen::Matrix2d> position_covariance_xy_m2;
   /// With settings.smooth: the trajectory and sigmas above are the smoothed ones, these the filter's.
   Trajectory filter_trajectory;
   std::vector<double> filter_position_sigma_m;
+  std::vector<Eigen::Matrix2d> filter_position_covariance_xy_m2;
   PointCloud map_W;  ///< merged scans, deduplicated; label = ground split, line = scan index
   std::vector<ScanOutcome> scans;
   std::vector<IntervalOutcome> intervals;

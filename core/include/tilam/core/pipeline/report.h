@@ -10,6 +10,7 @@
 
 #include "tilam/core/pipeline/evaluation.h"
 #include "tilam/core/pipeline/pipeline.h"
+#include "tilam/core/pipeline/run_observability.h"
 #include "tilam/core/progress.h"
 #include "tilam/core/result.h"
 #include "tilam/core/session.h"
@@ -70,6 +71,8 @@ struct ProcessReport {
   std::vector<IntervalOutcome> intervals;
   std::size_t map_points = 0;
   std::vector<TerrainModelRecord> terrain_models;  ///< in the order of PipelineResult::terrain_models
+  /// The terrain's observability of position per interval and per constraint place (run_observability.h).
+  RunObservability observability;
 };
 
 /// The results directory name of a run: "tilam", "icp-slam", "odometry", with "-paper-terrain",
