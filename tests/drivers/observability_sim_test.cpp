@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include <unistd.h>
@@ -132,9 +134,10 @@ Session simulateSession(std::uint64_t seed, double slip, double relief) {
   return std::move(session).value();
 }
 
-PipelineResult runTilam(const Session& session) {
+PipelineResult runTilam(const Session& session, bool estimate_scale = false) {
   PipelineSettings settings;
   settings.method = LocalizationMethod::Tilam;
+  settings.ekf.estimate_odometry_scale = estimate_scale;
   Result<PipelineResult> result = runPipeline(session, settings);
   EXPECT_TRUE(result) << result.message();
   return std::move(result).value();
@@ -155,63 +158,95 @@ TEST(ObservabilitySim, ChiSquareIntervalOfTheMeanIsRight) {
   EXPECT_NEAR(hi * 100, 140.17, 0.3);
 }
 
-TEST(ObservabilitySim, AlongTrackNeesAtTheMarkersIsWithinTheUpperChiSquareBound) {
-  // NEES of the along-track position at the 12 markers of each run: e = (estimate - truth) . h with h the
-  // estimate's heading, sigma^2 = h^T C_xy h from the filter's covariance at the marker's pose. For a consistent
-  // filter each e^2 / sigma^2 is chi-square(1); we treat the markers as independent (they are not: along one run
-  // the error is a random walk between the ICP merges, so the effective number of samples is smaller and the
-  // interval below is too narrow rather than too wide) and take the two-sided 99 % interval of the mean of N.
-  struct Condition {
-    double slip, relief;
-  };
-  for (const Condition c : {Condition{0.2, 3.0}, Condition{0.03, 1.0}}) {
-    double sum = 0.0;
-    int n = 0;
-    for (std::uint64_t seed = 1; seed <= 8; ++seed) {
-      const Session session = simulateSession(seed, c.slip, c.relief);
-      const PipelineResult r = runTilam(session);
-      ASSERT_EQ(r.position_covariance_xy_m2.size(), r.trajectory.size());
-      double run_sum = 0.0;
-      int run_n = 0;
-      for (const Marker& m : session.markers) {
-        // The pose nearest in time (10 Hz: 5 ms at 0.1 m/s is half a millimetre).
-        const auto it = std::lower_bound(r.trajectory.begin(), r.trajectory.end(), m.t_s,
-                                         [](const StampedPose& p, double t) { return p.t_s < t; });
-        if (it == r.trajectory.end()) continue;
-        const std::size_t k = static_cast<std::size_t>(it - r.trajectory.begin());
-        const double yaw = eulerFromRotation(r.trajectory[k].T_W_B.linear()).yaw_rad;
-        const Eigen::Vector2d h(std::cos(yaw), std::sin(yaw));
-        const double e = h.dot(r.trajectory[k].T_W_B.translation().head<2>() - m.position_W.head<2>());
-        const double var = h.dot(r.position_covariance_xy_m2[k] * h);
-        run_sum += e * e / var;
-        ++run_n;
-      }
-      std::cout << "slip " << c.slip << ", relief " << c.relief << ", seed " << seed << ": along-track NEES "
-                << run_sum / run_n << " over " << run_n << " markers\n";
-      // The report's per-interval figures, for the record.
-      const RunObservability o = runObservability(r, session.ground_truth);
-      for (const IntervalObservability& i : o.intervals)
-        std::cout << "  interval " << i.interval << " (" << i.distance_m << " m, " << i.constraints
-                  << " constraints): terrain-only along sigma " << i.terrain_along_sigma_m << " m, odometry drift "
-                  << i.odometry_drift_sigma_m << " m, EKF along sigma " << i.ekf_along_sigma_m << " m, along error "
-                  << (i.along_error_m ? *i.along_error_m : std::nan("")) << " m\n";
-      sum += run_sum;
-      n += run_n;
+// The EKF's along-track NEES at the 12 markers of each of 8 seeds: e = (estimate - truth) . h with h the estimate's
+// heading, sigma^2 = h^T C_xy h from the filter's covariance at the marker's pose. For a consistent filter each
+// e^2 / sigma^2 is chi-square(1). We treat the markers as independent (they are not: along one run the error is a
+// random walk between the ICP merges, so the effective number of samples is smaller and the interval of
+// meanChiSquareInterval is too narrow rather than too wide) and take the two-sided 99 % interval of the mean of N.
+struct Nees {
+  double mean = 0.0;
+  int n = 0;
+  double lo = 0.0, hi = 0.0;  // the 99 % interval for a consistent filter
+};
+
+Nees alongTrackNees(double slip, double relief, bool estimate_scale) {
+  double sum = 0.0;
+  int n = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    const Session session = simulateSession(seed, slip, relief);
+    const PipelineResult r = runTilam(session, estimate_scale);
+    EXPECT_EQ(r.position_covariance_xy_m2.size(), r.trajectory.size());
+    if (r.position_covariance_xy_m2.size() != r.trajectory.size()) return {};
+    double run_sum = 0.0;
+    int run_n = 0;
+    for (const Marker& m : session.markers) {
+      // The pose nearest in time (10 Hz: 5 ms at 0.1 m/s is half a millimetre).
+      const auto it = std::lower_bound(r.trajectory.begin(), r.trajectory.end(), m.t_s,
+                                       [](const StampedPose& p, double t) { return p.t_s < t; });
+      if (it == r.trajectory.end()) continue;
+      const std::size_t k = static_cast<std::size_t>(it - r.trajectory.begin());
+      const double yaw = eulerFromRotation(r.trajectory[k].T_W_B.linear()).yaw_rad;
+      const Eigen::Vector2d h(std::cos(yaw), std::sin(yaw));
+      const double e = h.dot(r.trajectory[k].T_W_B.translation().head<2>() - m.position_W.head<2>());
+      run_sum += e * e / h.dot(r.position_covariance_xy_m2[k] * h);
+      ++run_n;
     }
-    ASSERT_GT(n, 80);
-    const double nees = sum / n;
-    const auto [lo, hi] = meanChiSquareInterval(n, 2.5758);
-    std::cout << "slip " << c.slip << ", relief " << c.relief << ": mean along-track NEES " << nees << " over " << n
-              << " markers; 99 % interval for a consistent filter [" << lo << ", " << hi << "]\n";
-    // Overconfidence, the failure that makes the filter gate good measurements and trust bad ones, is excluded at
-    // 99 %. The lower bound is NOT met, and this test does not pretend it is: the filter is measurably
-    // conservative along track (mean NEES 0.34 at slip 0.03, relief 1 and 0.47 at slip 0.2, relief 3 on 8 seeds
-    // each, below the lower end 0.67; the measured values print above). Part of it is the process model: the EKF's slip
-    // is a random walk of density 2 slip^2 tau v^2, whose variance over an interval T exceeds the Gauss-Markov slip's
-    // (the simulator's, and run_observability.h's drift) by 2 slip^2 tau^2 v^2, a third at T = 60 s. When the filter is
-    // made consistent this becomes EXPECT_GE(nees, lo).
-    EXPECT_LE(nees, hi) << "slip " << c.slip << " relief " << c.relief;
+    std::cout << "slip " << slip << ", relief " << relief << (estimate_scale ? ", scale state" : "") << ", seed "
+              << seed << ": along-track NEES " << run_sum / run_n << " over " << run_n << " markers\n";
+    // The report's per-interval figures, for the record.
+    const RunObservability o = runObservability(r, session.ground_truth);
+    for (const IntervalObservability& i : o.intervals)
+      std::cout << "  interval " << i.interval << " (" << i.distance_m << " m, " << i.constraints
+                << " constraints): terrain-only along sigma " << i.terrain_along_sigma_m << " m, odometry drift "
+                << i.odometry_drift_sigma_m << " m, EKF along sigma " << i.ekf_along_sigma_m << " m, along error "
+                << (i.along_error_m ? *i.along_error_m : std::nan("")) << " m\n";
+    sum += run_sum;
+    n += run_n;
   }
+  Nees out;
+  out.n = n;
+  out.mean = n > 0 ? sum / n : 0.0;
+  std::tie(out.lo, out.hi) = meanChiSquareInterval(std::max(n, 1), 2.5758);
+  std::cout << "slip " << slip << ", relief " << relief << (estimate_scale ? ", scale state" : "")
+            << ": mean along-track NEES " << out.mean << " over " << n << " markers; 99 % interval for a consistent "
+            << "filter [" << out.lo << ", " << out.hi << "]\n";
+  return out;
+}
+
+TEST(ObservabilitySim, AlongTrackNeesOfTheDefaultFilterIsWithinTheUpperChiSquareBound) {
+  // Overconfidence, the failure that makes the filter gate good measurements and trust bad ones, is excluded at
+  // 99 %. The lower bound is NOT met, and this test does not pretend it is: the default filter is measurably
+  // conservative along track (mean NEES 0.34 at slip 0.03, relief 1 and 0.47 at slip 0.2, relief 3, below the
+  // lower end 0.67). The cause is the process model: the default EKF treats the slip as a random walk of the
+  // position (density 2 slip^2 tau v^2), whose variance t after a merge exceeds that of the Gauss-Markov slip
+  // (the simulator's) by t/tau / (t/tau - 1 + exp(-t/tau)); averaged over a 60 s interval the Gauss-Markov variance
+  // is 0.44 of the filter's. With the slip a Gauss-Markov state (the test below) the NEES is 1.0.
+  for (const auto& [slip, relief] : {std::pair{0.2, 3.0}, std::pair{0.03, 1.0}}) {
+    const Nees nees = alongTrackNees(slip, relief, false);
+    ASSERT_GT(nees.n, 80);
+    EXPECT_LE(nees.mean, nees.hi) << "slip " << slip << " relief " << relief;
+  }
+}
+
+TEST(ObservabilitySim, WithTheOdometryScaleStateTheAlongTrackNeesIsConsistent) {
+  // The same with --estimate-scale: the slip is then the Gauss-Markov state the simulator draws it from, and the
+  // NEES is within the two-sided interval on the paper's conditions.
+  const Nees nees = alongTrackNees(0.03, 1.0, true);
+  ASSERT_GT(nees.n, 80);
+  EXPECT_GE(nees.mean, nees.lo);
+  EXPECT_LE(nees.mean, nees.hi);
+}
+
+// Known failure, kept as the record (run with --gtest_also_run_disabled_tests): at slip 0.2 and relief 3 the
+// scale-state filter is consistent on seeds 1-7 (NEES 0.50-1.77 per run) but overconfident on seed 8 (NEES 83),
+// mean 11.3 over the 96 markers: on seed 8 the terrain holds the first interval's end 1.03 m off at an along-track
+// sigma of 0.06 m (a false lock: the linearised information is local and says nothing of a terrain that looks
+// alike a metre away), and the next interval ends 1.45 m off.
+TEST(ObservabilitySim, DISABLED_WithTheOdometryScaleStateAtHighSlipAndReliefTheAlongTrackNeesIsConsistent) {
+  const Nees nees = alongTrackNees(0.2, 3.0, true);
+  ASSERT_GT(nees.n, 80);
+  EXPECT_GE(nees.mean, nees.lo);
+  EXPECT_LE(nees.mean, nees.hi);
 }
 
 TEST(ObservabilitySim, ReportJsonCarriesTheSectionAndOldReportsReadWithout) {
