@@ -16,8 +16,9 @@
 // ds_k at times t_k has the variance
 //     slip^2 * sum_k sum_m ds_k ds_m exp(-|t_k - t_m| / tau)  +  sum_moving (speed_noise dt_k)^2,
 // the double sum evaluated exactly in O(n) by the recursion S_{k+1} = exp(-(t_{k+1} - t_k)/tau) (S_k + ds_k).
-// (For a constant speed v over T this is 2 slip^2 tau^2 v^2 (T/tau - 1 + exp(-T/tau)); the EKF's random walk
-// 2 slip^2 tau v^2 T is its T >> tau limit, larger by 2 slip^2 tau^2 v^2.)
+// (For a constant speed v over T this is 2 slip^2 tau^2 v^2 (T/tau - 1 + exp(-T/tau)). The default EKF's random
+// walk, 2 slip^2 tau v^2 T, is larger by 2 slip^2 tau^2 v^2 (1 - exp(-T/tau)): right only for T >> tau, and the
+// reason the filter is conservative along track over its ~60 s intervals, docs/method.md §Observability.)
 
 #include <cstddef>
 #include <optional>

@@ -24,8 +24,8 @@
 //     (grad z)(grad z)^T / (sigma_z^2 + var z) -- a lot on a 10 deg incline -- until the dead-reckoned z drifts.
 //   * The paper model's yaw row (h1(x), a fit of the planned path's heading): it is not the terrain's
 //     inclination, and the paper model's roll h3(z) depends on z, which is left out with the height.
-// The IMU's own attitude noise (the attitude states' variance) adds to R in the filter; it is left out here,
-// as the brief of this figure is the terrain's noise, so this is an upper bound of the information.
+// The IMU's own attitude noise (the attitude states' variance) adds to R in the filter; it is left out here so
+// that the figure is the terrain's alone, which makes it an upper bound of what the filter can get from it.
 //
 // Thread safety: free functions of immutable inputs.
 
