@@ -565,4 +565,40 @@ Result<std::shared_ptr<const TerrainModel>> parseTerrainModel(std::string_view j
   return readAnyModel(*doc, kind);
 }
 
+std::string formatObservabilityMapJson(const ObservabilityMap& map) {
+  nlohmann::json j;
+  j["format"] = "tilam-observability-map";
+  j["format_version"] = 1;
+  j["grid"] = {{"origin_W", {map.origin_W.x(), map.origin_W.y()}},
+               {"cell_size_m", map.cell_size_m},
+               {"nx", map.nx},
+               {"ny", map.ny},
+               {"headings_sampled", map.headings_sampled}};
+  const auto rows = [&](const std::vector<double>& values) {
+    nlohmann::json out = nlohmann::json::array();
+    for (int r = 0; r < map.ny; ++r) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int i = 0; i < map.nx; ++i) {
+        const std::size_t k =
+            static_cast<std::size_t>(r) * static_cast<std::size_t>(map.nx) + static_cast<std::size_t>(i);
+        const double v = k < values.size() ? values[k] : std::numeric_limits<double>::quiet_NaN();
+        row.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr));  // NaN: not covered
+      }
+      out.push_back(std::move(row));
+    }
+    return out;
+  };
+  j["heading_rad"] = rows(map.heading_rad);
+  j["along_information"] = rows(map.along_information);
+  j["across_information"] = rows(map.across_information);
+  j["min_eigenvalue"] = rows(map.min_eigenvalue);
+  j["worst_along_information"] = rows(map.worst_along_information);
+  j["best_along_information"] = rows(map.best_along_information);
+  return j.dump(1) + "\n";
+}
+
+Status writeObservabilityMap(const std::filesystem::path& json_path, const ObservabilityMap& map) {
+  return writeFileAtomically(json_path, formatObservabilityMapJson(map));
+}
+
 }  // namespace tilam

@@ -26,6 +26,7 @@
 #include "tilam/drivers/sim/simulator.h"
 #include "tilam/drivers/sim/world_generator.h"
 #include "tilam/io/results_store.h"
+#include "tilam/io/terrain_store.h"
 
 namespace tilam {
 namespace {
@@ -119,6 +120,22 @@ TEST(ObservabilitySim, NodeMapOfAFittedModelMatchesTheTrueSurfaceWhereWellCovere
     // sigmas within 25 % RMS (the model's curvature is that of 2 m fits of grass-covered soil).
     EXPECT_NEAR(sum_model / sum_true, 1.0, 0.25) << "relief " << relief;
     EXPECT_LT(rms_log, std::log(1.25)) << "relief " << relief;
+
+    // io writes the map for a GUI: rows of the grid, null where not covered, values as computed.
+    const nlohmann::json written = nlohmann::json::parse(formatObservabilityMapJson(map));
+    ASSERT_EQ(written["along_information"].size(), static_cast<std::size_t>(g.ny));
+    ASSERT_EQ(written["along_information"][0].size(), static_cast<std::size_t>(g.nx));
+    for (int j = 0; j < g.ny; ++j)
+      for (int i = 0; i < g.nx; ++i) {
+        const double v = map.best_along_information[g.index(i, j)];
+        const nlohmann::json& w = written["best_along_information"][j][i];
+        if (std::isnan(v)) {
+          EXPECT_TRUE(w.is_null());
+        } else {
+          EXPECT_EQ(w.get<double>(), v);
+          EXPECT_LE(map.worst_along_information[g.index(i, j)], v);
+        }
+      }
   }
 }
 

@@ -25,9 +25,11 @@
 
 #include <filesystem>
 #include <memory>
+#include <string>
 #include <string_view>
 
 #include "tilam/core/result.h"
+#include "tilam/core/terrain/observability.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
 #include "tilam/core/terrain/terrain_model.h"
@@ -59,5 +61,14 @@ Result<PaperTerrainModel> readPaperTerrainModel(const std::filesystem::path& jso
 Result<std::shared_ptr<const TerrainModel>> readTerrainModel(const std::filesystem::path& json_path);
 /// readTerrainModel over the JSON text of a file; `source` names it in messages.
 Result<std::shared_ptr<const TerrainModel>> parseTerrainModel(std::string_view json_text, std::string_view source);
+
+/// An observability map (core/terrain/observability.h) as JSON, format "tilam-observability-map", version 1: the
+/// grid (origin_W, cell_size_m, nx, ny, headings_sampled) and per field (heading_rad, along_information,
+/// across_information, min_eigenvalue, worst_along_information, best_along_information; information in 1/m^2) ny
+/// rows (j = 0 south) of nx values, null where the footprint is not covered. For viewing (a GUI colours it); there
+/// is no reader yet.
+std::string formatObservabilityMapJson(const ObservabilityMap& map);
+/// Writes it atomically.
+[[nodiscard]] Status writeObservabilityMap(const std::filesystem::path& json_path, const ObservabilityMap& map);
 
 }  // namespace tilam
