@@ -12,6 +12,7 @@ tilam_library(core SOURCES
   src/pipeline/map_util.cpp
   src/pipeline/pipeline.cpp
   src/pipeline/report.cpp
+  src/pipeline/run_observability.cpp
   src/pipeline/terrain_profile.cpp
   src/point_cloud.cpp
   src/registration/kdtree.cpp
@@ -24,6 +25,7 @@ tilam_library(core SOURCES
   src/scan.cpp
   src/session.cpp
   src/terrain/local_fit.cpp
+  src/terrain/observability.cpp
   src/terrain/paper_terrain_model.cpp
   src/terrain/surface_terrain_model.cpp
   src/terrain/terrain_mesh.cpp
