@@ -386,11 +386,11 @@ Status readSize(const ObjectReader& o, const char* key, std::size_t& out) {
   return Status::ok();
 }
 
-// The objects of the array `key` of the root.
-Result<std::vector<ObjectReader>> objectArray(const JsonDocument& doc, const char* key) {
-  auto v = doc.member(doc.root(), "", key);
+// The objects of the array `key` of `parent`.
+Result<std::vector<ObjectReader>> objectArray(const JsonDocument& doc, const ObjectReader& parent, const char* key) {
+  auto v = parent.member(key);
   if (!v) return v.error();
-  const std::string path = JsonDocument::child("", key);
+  const std::string path = parent.childPath(key);
   TILAM_RETURN_IF_ERROR(doc.expectArray(**v, path));
   std::vector<ObjectReader> out;
   for (std::size_t k = 0; k < (*v)->size(); ++k) {
@@ -511,17 +511,24 @@ Status readInterval(const ObjectReader& o, IntervalOutcome& i) {
   return Status::ok();
 }
 
-// report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
-Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map_points,
-                  std::vector<TerrainModelRecord>& terrain) {
+// report.json parsed, an object of the report format (its version is the reader's to check).
+Result<JsonDocument> readReportDocument(const fs::path& path) {
   auto text = readWholeFile(path);
   if (!text) return text.error();
   auto parsed = JsonDocument::parse(*text, path.string());
   if (!parsed) return parsed.error();
+  TILAM_RETURN_IF_ERROR(parsed->expectObject(parsed->root(), ""));
+  TILAM_RETURN_IF_ERROR(ObjectReader(*parsed, parsed->root(), "").exactString("format", "tilam-report"));
+  return parsed;
+}
+
+// report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
+Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map_points,
+                  std::vector<TerrainModelRecord>& terrain) {
+  auto parsed = readReportDocument(path);
+  if (!parsed) return parsed.error();
   const JsonDocument& doc = *parsed;
-  TILAM_RETURN_IF_ERROR(doc.expectObject(doc.root(), ""));
   const ObjectReader top(doc, doc.root(), "");
-  TILAM_RETURN_IF_ERROR(top.exactString("format", "tilam-report"));
   std::int64_t version = 0;
   TILAM_RETURN_IF_ERROR(top.integer("version", 0, 1000000, version));
   if (version < kReportFormatVersion)
@@ -537,7 +544,7 @@ Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map
   TILAM_RETURN_IF_ERROR(timing->number("wall_clock_s", result.total_s));
   TILAM_RETURN_IF_ERROR(readSize(top, "map_points", map_points));
 
-  auto scans = objectArray(doc, "scan_outcomes");
+  auto scans = objectArray(doc, top, "scan_outcomes");
   if (!scans) return scans.error();
   const nlohmann::json& scan_values = doc.root()["scan_outcomes"];
   for (std::size_t k = 0; k < scans->size(); ++k) {
@@ -545,14 +552,14 @@ Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map
     TILAM_RETURN_IF_ERROR(readScan((*scans)[k], scan_values[k], s));
     result.scans.push_back(std::move(s));
   }
-  auto intervals = objectArray(doc, "intervals");
+  auto intervals = objectArray(doc, top, "intervals");
   if (!intervals) return intervals.error();
   for (const ObjectReader& o : *intervals) {
     IntervalOutcome i;
     TILAM_RETURN_IF_ERROR(readInterval(o, i));
     result.intervals.push_back(i);
   }
-  auto models = objectArray(doc, "terrain_models");
+  auto models = objectArray(doc, top, "terrain_models");
   if (!models) return models.error();
   for (const ObjectReader& o : *models) {
     TerrainModelRecord t;
@@ -577,40 +584,19 @@ Status sigmaOrInfinity(const JsonDocument& doc, const ObjectReader& o, const cha
   return doc.number(**v, o.childPath(key), out);
 }
 
-Result<std::vector<ObjectReader>> nestedObjectArray(const JsonDocument& doc, const ObjectReader& parent,
-                                                    const nlohmann::json& parent_value, const char* key) {
-  auto v = parent.member(key);
-  if (!v) return v.error();
-  const std::string path = parent.childPath(key);
-  TILAM_RETURN_IF_ERROR(doc.expectArray(**v, path));
-  std::vector<ObjectReader> out;
-  const nlohmann::json& array = parent_value[key];
-  for (std::size_t k = 0; k < array.size(); ++k) {
-    const std::string element = JsonDocument::element(path, k);
-    TILAM_RETURN_IF_ERROR(doc.expectObject(array[k], element));
-    out.emplace_back(doc, array[k], element);
-  }
-  return out;
-}
-
 }  // namespace
 
 Result<std::optional<RunObservability>> readReportObservability(const fs::path& path) {
-  auto text = readWholeFile(path);
-  if (!text) return text.error();
-  auto parsed = JsonDocument::parse(*text, path.string());
+  auto parsed = readReportDocument(path);
   if (!parsed) return parsed.error();
   const JsonDocument& doc = *parsed;
-  TILAM_RETURN_IF_ERROR(doc.expectObject(doc.root(), ""));
   const ObjectReader top(doc, doc.root(), "");
-  TILAM_RETURN_IF_ERROR(top.exactString("format", "tilam-report"));
   // Reports written before the section have none; that is not an error.
-  if (!doc.root().contains("observability")) return std::optional<RunObservability>();
+  if (!top.member("observability")) return std::optional<RunObservability>();
   auto section = top.object("observability");
   if (!section) return section.error();
-  const nlohmann::json& value = doc.root()["observability"];
   RunObservability out;
-  auto intervals = nestedObjectArray(doc, *section, value, "intervals");
+  auto intervals = objectArray(doc, *section, "intervals");
   if (!intervals) return intervals.error();
   for (const ObjectReader& o : *intervals) {
     IntervalObservability i;
@@ -628,14 +614,14 @@ Result<std::optional<RunObservability>> readReportObservability(const fs::path& 
     TILAM_RETURN_IF_ERROR(o.number("odometry_drift_sigma_m", i.odometry_drift_sigma_m));
     TILAM_RETURN_IF_ERROR(o.number("ekf_position_sigma_m", i.ekf_position_sigma_m));
     TILAM_RETURN_IF_ERROR(o.number("ekf_along_sigma_m", i.ekf_along_sigma_m));
-    if (value["intervals"][out.intervals.size()].contains("along_error_m")) {
+    if (o.member("along_error_m")) {
       double e = 0.0;
       TILAM_RETURN_IF_ERROR(o.number("along_error_m", e));
       i.along_error_m = e;
     }
     out.intervals.push_back(i);
   }
-  auto samples = nestedObjectArray(doc, *section, value, "constraints");
+  auto samples = objectArray(doc, *section, "constraints");
   if (!samples) return samples.error();
   for (const ObjectReader& o : *samples) {
     ObservabilitySample s;
