@@ -8,6 +8,7 @@ Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::s
   if (Status st = fromString(o.terrain, s.terrain); !st) return Error("--terrain: " + st.message());
   s.terrain_update = !o.no_terrain_update;
   s.ekf.estimate_odometry_scale = o.estimate_scale;
+  s.ekf.estimate_model_tilt = o.estimate_tilt;
   s.smooth = o.smooth;
   if (!o.init_error.empty()) {
     if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
@@ -29,6 +30,10 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_flag("--estimate-scale", o.estimate_scale,
                 "Estimate the odometry scale (wheel slip) as an EKF state, learned from ICP merges and, for\n"
                 "TILAM, the terrain (any method; the run's name gets -scale)");
+  cmd->add_flag("--estimate-tilt", o.estimate_tilt,
+                "Estimate each terrain model's tilt (the pitch and roll error of the scan pose it was fitted\n"
+                "at) as EKF states, so that it does not bias the interval's terrain constraints (TILAM; the\n"
+                "run's name gets -tilt)");
   cmd->add_flag("--smooth", o.smooth,
                 "Smooth the trajectory offline over the whole run (Rauch-Tung-Striebel: every pose uses every\n"
                 "measurement; for review); the filter's own goes to filter_trajectory.tum (the run's name gets\n"

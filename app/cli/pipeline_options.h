@@ -17,6 +17,7 @@ struct PipelineOptions {
   std::string terrain = "surface";
   bool no_terrain_update = false;
   bool estimate_scale = false;
+  bool estimate_tilt = false;
   bool smooth = false;
   std::vector<double> init_error;  // X Y Z metres
   std::optional<int> threads;
@@ -28,8 +29,8 @@ struct PipelineOptions {
 /// The settings of one run of `method` ("tilam", "icp-slam", "odometry") under `o`; the Error names the option.
 Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method);
 
-/// Registers --terrain, --no-terrain-update, --estimate-scale, --smooth, --init-error, --threads and the
-/// convergence options on `cmd`.
+/// Registers --terrain, --no-terrain-update, --estimate-scale, --estimate-tilt, --smooth, --init-error, --threads and
+/// the convergence options on `cmd`.
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
 
 }  // namespace tilam::cli

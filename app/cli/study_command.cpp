@@ -62,6 +62,9 @@ struct Upgrade {
   const char* name;
   const char* description;
   void (*apply)(PipelineSettings&);
+  /// False where the upgrade cannot change a run of these settings (the model-tilt states of a run without
+  /// terrain constraints): that variant is then the base variant's run, not run again.
+  bool (*changes)(const PipelineSettings&) = [](const PipelineSettings&) { return true; };
 };
 const std::vector<Upgrade>& upgrades() {
   static const std::vector<Upgrade> kUpgrades = {
@@ -74,6 +77,9 @@ const std::vector<Upgrade>& upgrades() {
          s.ekf.estimate_odometry_scale = true;
          s.smooth = true;
        }},
+      {"tilt", "the EKF estimates each terrain model's tilt (--estimate-tilt)",
+       [](PipelineSettings& s) { s.ekf.estimate_model_tilt = true; },
+       [](const PipelineSettings& s) { return s.method == LocalizationMethod::Tilam && s.terrain_update; }},
   };
   return kUpgrades;
 }
@@ -167,6 +173,7 @@ struct Condition {
 struct Variant {
   std::string name;
   PipelineSettings settings;
+  std::string same_as;  ///< non-empty: this variant's run is that (earlier) variant's (Upgrade::changes)
 };
 
 // The variants of a session: the four base variants, plus each upgrade's on the upgrade sub-grid.
@@ -179,13 +186,13 @@ std::vector<Variant> variantsFor(const Condition& c, const StudyOptions& o) {
     if (!s) throw std::logic_error("study: default settings invalid: " + s.message());
     s->terrain_update = !no_terrain;
     s->registration.num_threads = 1;  // the jobs share the cores (--jobs)
-    base.push_back({runVariantName(*s), *s});
+    base.push_back({runVariantName(*s), *s, ""});
   }
   std::vector<Variant> all = base;
   if (contains(o.upgrade_slips, c.slip) && contains(o.upgrade_reliefs, c.relief)) {
     for (const Upgrade& u : upgrades()) {
       for (const Variant& v : base) {
-        Variant up{v.name + "+" + u.name, v.settings};
+        Variant up{v.name + "+" + u.name, v.settings, u.changes(v.settings) ? "" : v.name};
         u.apply(up.settings);
         all.push_back(up);
       }
@@ -203,6 +210,10 @@ json fingerprint(const Condition& c, const std::vector<Variant>& variants) {
                   {"method", toString(s.method)},
                   {"terrain", toString(s.terrain)},
                   {"terrain_update", s.terrain_update},
+                  {"estimate_odometry_scale", s.ekf.estimate_odometry_scale},
+                  {"estimate_model_tilt", s.ekf.estimate_model_tilt},
+                  {"smooth", s.smooth},
+                  {"same_as", v.same_as},
                   {"tilam_spacing_m", s.tilam_spacing_m},
                   {"icp_slam_spacing_m", s.icp_slam_spacing_m}});
   }
@@ -277,6 +288,16 @@ std::optional<json> runSession(const Condition& c, const std::vector<Variant>& v
   if (session) {
     for (const Variant& v : variants) {
       json run = {{"variant", v.name}, {"method", toString(v.settings.method)}};
+      if (!v.same_as.empty()) {
+        const auto base =
+            std::find_if(runs.begin(), runs.end(), [&](const json& r) { return r["variant"] == v.same_as; });
+        if (base == runs.end()) throw std::logic_error("study: variant " + v.name + " refers to " + v.same_as);
+        run = *base;
+        run["variant"] = v.name;
+        run["same_as"] = v.same_as;
+        runs.push_back(std::move(run));
+        continue;
+      }
       try {
         Result<PipelineResult> result = runPipeline(*session, v.settings, keepGoing);
         if (g_interrupted) return std::nullopt;
@@ -835,7 +856,8 @@ void addStudyCommand(CLI::App& app, int& exit_code) {
       "tilam-no-terrain-update (the same ICP budget), icp-slam (ICP every 3 m) and odometry, plus each estimator\n"
       "upgrade's variants (method+upgrade) on the upgrade sub-grid (--upgrade-slips x --upgrade-reliefs x both\n"
       "models x the seeds: +scale, the odometry-scale state; +smooth, the fixed-interval smoother;\n"
-      "+scale-smooth, both). Table 3 (convergence) is not part of the study.\n"
+      "+scale-smooth, both; +tilt, the terrain models' tilt states, which change TILAM's runs only: the others\n"
+      "are their base variants' runs). Table 3 (convergence) is not part of the study.\n"
       "\n"
       "Writes in DIR: runs/<cell>-seed<k>.json per session as soon as it is done (per variant the mean and max\n"
       "marker error d, ATE RMSE, ICP matches accepted/run, scans used, run time, or failed + error; the\n"

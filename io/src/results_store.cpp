@@ -181,6 +181,7 @@ std::string formatReportJson(const ProcessReport& r) {
                    {"ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg},
                    {"ground_use_scan_lines", s.ground.use_scan_lines},
                    {"estimate_odometry_scale", s.ekf.estimate_odometry_scale},
+                   {"estimate_model_tilt", s.ekf.estimate_model_tilt},
                    {"smooth", s.smooth}};
   j["scans"] = {{"in_session", r.num_scans}, {"used", r.num_scans_used}};
   j["icp_matches"] = r.num_icp_matches;
@@ -417,6 +418,8 @@ Status readSettings(const ObjectReader& top, PipelineSettings& s) {
   // Reports written before the estimator upgrades have none.
   if (o->member("estimate_odometry_scale"))
     TILAM_RETURN_IF_ERROR(o->boolean("estimate_odometry_scale", s.ekf.estimate_odometry_scale));
+  if (o->member("estimate_model_tilt"))
+    TILAM_RETURN_IF_ERROR(o->boolean("estimate_model_tilt", s.ekf.estimate_model_tilt));
   if (o->member("smooth")) TILAM_RETURN_IF_ERROR(o->boolean("smooth", s.smooth));
   TILAM_RETURN_IF_ERROR(o->number("tilam_spacing_m", s.tilam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->number("icp_slam_spacing_m", s.icp_slam_spacing_m));

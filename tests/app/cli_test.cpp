@@ -550,6 +550,10 @@ TEST_F(SimulatedSession, BaselinesAndAblationsGetTheirOwnResults) {
   const nlohmann::json scaled = nlohmann::json::parse(slurp(s / "results" / "icp-slam-scale" / "report.json"));
   EXPECT_EQ(scaled["settings"]["estimate_odometry_scale"], true);
   EXPECT_EQ(icp["settings"]["estimate_odometry_scale"], false);
+  ASSERT_EQ(tilam("process '" + s.string() + "' --estimate-tilt").exit_code, 0);
+  const nlohmann::json tilted = nlohmann::json::parse(slurp(s / "results" / "tilam-tilt" / "report.json"));
+  EXPECT_EQ(tilted["settings"]["estimate_model_tilt"], true);
+  EXPECT_EQ(icp["settings"]["estimate_model_tilt"], false);
   // A smoothed run keeps the filter's own trajectory beside the smoothed one.
   ASSERT_EQ(tilam("process '" + s.string() + "' --method icp-slam --smooth").exit_code, 0);
   const fs::path smoothed = s / "results" / "icp-slam-smooth";

@@ -92,7 +92,7 @@ const std::vector<std::string> kBaselines = {"icp-slam", "tilam-no-terrain-updat
 // upgrade's as well.
 const std::string kGrid =
     "--slips 0.03,0.2 --reliefs 1 --slip-models constant --seeds 1,2 --jobs 2 --upgrade-slips 0.2 --upgrade-reliefs 1";
-const std::vector<std::string> kUpgrades = {"scale", "smooth", "scale-smooth"};
+const std::vector<std::string> kUpgrades = {"scale", "smooth", "scale-smooth", "tilt"};
 
 std::vector<std::string> variantsAt(const std::string& slip) {
   std::vector<std::string> v = kVariants;
@@ -142,6 +142,18 @@ TEST(CliStudy, SmallGridRunsResumesRecomputesOnlyWhatIsMissingAndReportsFailedRu
     EXPECT_EQ(j["condition"]["slip_model"], "constant");
     EXPECT_DOUBLE_EQ(j["condition"]["relief"].get<double>(), 1.0);
     sessions[f] = j;
+  }
+  // The tilt states change TILAM's runs only: the others' +tilt are their base variants' runs, not run again.
+  for (const json& run : sessions[files[1]]["runs"]) {
+    const std::string v = run["variant"];
+    if (v.size() < 5 || v.compare(v.size() - 5, 5, "+tilt") != 0) continue;
+    const std::string base = v.substr(0, v.size() - 5);
+    if (base == "tilam") {
+      EXPECT_FALSE(run.contains("same_as")) << run.dump();
+    } else {
+      EXPECT_EQ(run.value("same_as", ""), base) << run.dump();
+      EXPECT_EQ(run["mean_d_m"].get<double>(), meanD(sessions[files[1]], base)) << v;
+    }
   }
   // TILAM runs ICP at the scans about 6 m apart: 2 matches on the paper path.
   EXPECT_EQ(sessions[files[0]]["runs"][0]["icp_matches"].get<int>(), 2);

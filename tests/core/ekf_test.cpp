@@ -4,7 +4,9 @@
 
 #include <cmath>
 #include <functional>
+#include <iostream>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <Eigen/Eigenvalues>
@@ -20,22 +22,28 @@ constexpr double kDeg = M_PI / 180.0;
 
 EkfState randomState(std::mt19937& rng) {
   std::uniform_real_distribution<double> pos(-5.0, 5.0), yaw(-M_PI, M_PI), tilt(-0.4, 0.4), bias(-0.01, 0.01),
-      scale(0.8, 1.2);
+      scale(0.8, 1.2), model_tilt(-0.01, 0.01);
   EkfState s;
-  s << pos(rng), pos(rng), pos(rng), yaw(rng), tilt(rng), tilt(rng), bias(rng), bias(rng), bias(rng), scale(rng);
+  s << pos(rng), pos(rng), pos(rng), yaw(rng), tilt(rng), tilt(rng), bias(rng), bias(rng), bias(rng), scale(rng),
+      model_tilt(rng), model_tilt(rng);
   return s;
 }
 
-// Symmetric positive definite over the active states; an inactive odometry scale (not estimated) has exactly
-// zero variance and covariance.
+// Symmetric positive definite over the active states; an inactive state (the odometry scale or the model tilt, not
+// estimated) has exactly zero variance and covariance.
 bool isSymmetricPositiveDefinite(const EkfCovariance& P) {
   if (!P.isApprox(P.transpose(), 1e-12)) return false;
-  if (P(kStateScale, kStateScale) == 0.0) {
-    if (!P.row(kStateScale).isZero(0.0)) return false;
-    const Eigen::Matrix<double, 9, 9> active = P.topLeftCorner<9, 9>();
-    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>>(active).eigenvalues().minCoeff() > 0.0;
+  std::vector<int> active;
+  for (int i = 0; i < kEkfStateSize; ++i) {
+    if (P(i, i) != 0.0)
+      active.push_back(i);
+    else if (!P.row(i).isZero(0.0))
+      return false;
   }
-  return Eigen::SelfAdjointEigenSolver<EkfCovariance>(P).eigenvalues().minCoeff() > 0.0;
+  Eigen::MatrixXd A(active.size(), active.size());
+  for (std::size_t r = 0; r < active.size(); ++r)
+    for (std::size_t c = 0; c < active.size(); ++c) A(r, c) = P(active[r], active[c]);
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(A).eigenvalues().minCoeff() > 0.0;
 }
 
 // A smooth analytic terrain: z = a sin(x / L) cos(y / L) + tilt . (x, y), attitude of a point robot on it
@@ -223,7 +231,11 @@ TEST(Ekf, TerrainConstraintJacobianMatchesFiniteDifferences) {
     const AnalyticTerrain terrain(with_yaw);
     for (int trial = 0; trial < 100; ++trial) {
       const EkfState s = randomState(rng);
-      const auto c = ekf.terrainConstraint(s, terrain);
+      const Eigen::Vector3d anchor = 3.0 * Eigen::Vector3d::Random();  // the model tilt's pivot
+      const auto constraint = [&](const EkfState& x) {
+        return PoseEkf::terrainConstraint(x, terrain, ekf.settings(), anchor);
+      };
+      const auto c = constraint(s);
       ASSERT_TRUE(c);
       ASSERT_EQ(c->residual.size(), with_yaw ? 4 : 3);
       for (int j = 0; j < kEkfStateSize; ++j) {
@@ -231,9 +243,7 @@ TEST(Ekf, TerrainConstraintJacobianMatchesFiniteDifferences) {
         EkfState plus = s, minus = s;
         plus[j] += h;
         minus[j] -= h;
-        const Eigen::VectorXd numeric =
-            (ekf.terrainConstraint(plus, terrain)->residual - ekf.terrainConstraint(minus, terrain)->residual) /
-            (2.0 * h);
+        const Eigen::VectorXd numeric = (constraint(plus)->residual - constraint(minus)->residual) / (2.0 * h);
         EXPECT_LT((c->jacobian.col(j) - numeric).norm(), 1e-6) << "column " << j << " yaw " << with_yaw;
       }
     }
@@ -373,7 +383,7 @@ TEST(Ekf, TerrainConstraintIsSpacedByTravelAndGated) {
   EXPECT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::NotDue);  // standing: the same place
   ekf.predict(0.1, Eigen::Vector3d::Zero(), 0.6);                       // 6 cm
   EXPECT_EQ(ekf.updateTerrain(terrain), TerrainUpdateOutcome::Applied);
-  ekf.resetTerrainSpacing();
+  ekf.beginTerrainModel(Eigen::Vector3d::Zero());
   // A state whose attitude contradicts the model by 30 deg with a tight covariance is gated out.
   Vector6d wrong = Vector6d::Zero();
   wrong[kStatePitch] = 30.0 * kDeg;
@@ -632,6 +642,170 @@ TEST(Observability, RotatingTheHeadingRotatesTheSplitConsistently) {
     EXPECT_NEAR(r->across_information, o->across_information, 1e-6 * o->information.norm()) << turn;
     EXPECT_LT((r->information - Q * o->information * Q.transpose()).norm(), 1e-6 * o->information.norm()) << turn;
   }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The model-tilt states (EkfSettings::estimate_model_tilt).
+
+// f rotated by the small rotation R about the anchor a, as a height function: the point (u, v, f(u, v)) goes to
+// a + R ((u, v, f) - a); the height at (x, y) is that of the point whose image lands there (fixed point).
+double rotatedHeight(const std::function<double(double, double)>& f, const Eigen::Matrix3d& R, const Eigen::Vector3d& a,
+                     double x, double y) {
+  Eigen::Vector2d uv(x, y);
+  Eigen::Vector3d q = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 30; ++i) {
+    q = a + R * (Eigen::Vector3d(uv.x(), uv.y(), f(uv.x(), uv.y())) - a);
+    uv += Eigen::Vector2d(x, y) - q.head<2>();
+  }
+  return q.z();
+}
+
+double rollingHills(double x, double y) { return 0.2 * std::sin(x / 2.5) * std::cos(y / 3.0) + 0.05 * x; }
+
+Eigen::Matrix3d tiltRotation(const Eigen::Vector2d& t) {
+  return (Eigen::AngleAxisd(t.x(), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(t.y(), Eigen::Vector3d::UnitY()))
+      .toRotationMatrix();
+}
+
+TEST(EkfTilt, TheTiltStatesUndoAModelFittedToARotatedSurface) {
+  // The oracle: a model built from the surface physically rotated by t about the anchor. At the true state, the
+  // constraint of the rotated model with the tilt states set to t must be what the true model's is (zero), while
+  // with the tilt states at zero it shows the whole tilt.
+  const Eigen::Vector2d t(0.003, -0.002);  // 0.17 and 0.11 deg
+  const Eigen::Vector3d anchor(0.5, -0.3, rollingHills(0.5, -0.3));
+  const Eigen::Matrix3d R = tiltRotation(t);
+  const SurfaceTerrainModel truth = gridModel(rollingHills, 0.002);
+  const SurfaceTerrainModel tilted =
+      gridModel([&](double x, double y) { return rotatedHeight(rollingHills, R, anchor, x, y); }, 0.002);
+  EkfSettings settings;
+  settings.estimate_model_tilt = true;
+  for (double yaw : {0.0, 0.8, 2.1, -1.3}) {
+    for (const Eigen::Vector2d& p :
+         {Eigen::Vector2d(1.2, 0.4), Eigen::Vector2d(-4.0, 3.0), Eigen::Vector2d(5.5, -6.0)}) {
+      const TerrainPrediction at = *truth.predict({p.x(), p.y(), 0.0}, yaw);
+      EkfState s = EkfState::Zero();
+      s << p.x(), p.y(), at.z_m, yaw, at.attitude.pitch_rad, at.attitude.roll_rad, 0.0, 0.0, 0.0, 1.0, t.x(), t.y();
+      EkfState untilted = s;
+      untilted.segment<2>(kStateTiltX).setZero();
+      const auto with = PoseEkf::terrainConstraint(s, tilted, settings, anchor);
+      const auto without = PoseEkf::terrainConstraint(untilted, tilted, settings, anchor);
+      const auto reference = PoseEkf::terrainConstraint(untilted, truth, settings, anchor);
+      ASSERT_TRUE(with && without && reference);
+      // Rows pitch, roll, z. The whole tilt shows without the states: G t and the anchor's lever arm.
+      const Eigen::Vector2d whole = PoseEkf::tiltToAttitude(yaw) * t;
+      EXPECT_NEAR(without->residual[0] - reference->residual[0], -whole[0], 0.05 * whole.norm());
+      EXPECT_NEAR(without->residual[1] - reference->residual[1], -whole[1], 0.05 * whole.norm());
+      const double lever = t.x() * (p.y() - anchor.y()) - t.y() * (p.x() - anchor.x());
+      EXPECT_NEAR(without->residual[2] - reference->residual[2], -lever, 0.05 * std::abs(lever) + 2e-4);
+      // With them, the rotated model says what the true one says, to the small-angle approximation (the roll row
+      // is off by 1 / cos(pitch), under 1 % here) and the grids' interpolation.
+      EXPECT_LT(std::abs(with->residual[0] - reference->residual[0]), 0.05 * whole.norm())
+          << yaw << " " << p.transpose();
+      EXPECT_LT(std::abs(with->residual[1] - reference->residual[1]), 0.05 * whole.norm())
+          << yaw << " " << p.transpose();
+      EXPECT_LT(std::abs(with->residual[2] - reference->residual[2]), 0.05 * std::abs(lever) + 2e-4);
+    }
+  }
+}
+
+TEST(EkfTilt, ANewModelStartsItsTiltFromTheScanPosesAttitudeCovarianceAtTheNextPrediction) {
+  EkfSettings settings;
+  settings.estimate_model_tilt = true;
+  Vector6d s0;
+  s0 << 1.0, 2.0, 0.1, 0.7, 0.05, -0.03;
+  Matrix6d P0 = Matrix6d::Identity() * 1e-4;
+  P0(kStatePitch, kStatePitch) = 4e-6;
+  P0(kStateRoll, kStateRoll) = 1e-6;
+  P0(kStatePitch, kStateRoll) = P0(kStateRoll, kStatePitch) = 1e-6;
+  PoseEkf ekf(s0, P0, settings);
+  EXPECT_TRUE((ekf.covariance().block<2, 2>(kStateTiltX, kStateTiltX).isZero(0.0)));
+  const Eigen::Matrix2d P_e = ekf.covariance().block<2, 2>(kStatePitch, kStatePitch);
+  ekf.beginTerrainModel({1.0, 2.0, 0.1});
+  EXPECT_EQ(ekf.terrainAnchor(), Eigen::Vector3d(1.0, 2.0, 0.1));
+  EXPECT_TRUE((ekf.covariance().block<2, 2>(kStateTiltX, kStateTiltX).isZero(0.0)));  // not yet
+  ekf.predict(0.0, Eigen::Vector3d::Zero(), 0.1);
+  // The tilt seen at the scan's heading is the scan pose's attitude error: G prior G^T = P_e.
+  const Eigen::Matrix2d G = PoseEkf::tiltToAttitude(0.7);
+  const Eigen::Matrix2d prior = ekf.covariance().block<2, 2>(kStateTiltX, kStateTiltX);
+  EXPECT_LT((G * prior * G.transpose() - P_e).norm(), 1e-12 * P_e.norm());
+  // Independent of the rest of the state, and the transition forgets the old tilt (the smoother's Markov chain).
+  EXPECT_TRUE((ekf.covariance().block<2, 10>(kStateTiltX, 0).isZero(0.0)));
+  EXPECT_TRUE(ekf.lastJacobian().middleRows<2>(kStateTiltX).isZero(0.0));
+  EXPECT_EQ(ekf.state().segment<2>(kStateTiltX), Eigen::Vector2d::Zero());
+  EXPECT_TRUE(isSymmetricPositiveDefinite(ekf.covariance()));
+}
+
+// A drive over rolling hills whose terrain model is tilted by t against the true terrain, with exact IMU attitude
+// and rates and exact encoders: the constraints' bias is the tilt alone.
+struct TiltDrive {
+  double position_error_m = 0.0;
+  Eigen::Vector2d tilt = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d tilt_covariance = Eigen::Matrix2d::Zero();
+};
+TiltDrive driveOverATiltedModel(bool estimate_tilt, const Eigen::Vector2d& t) {
+  const Eigen::Vector3d anchor(-7.0, 0.7, rollingHills(-7.0, 0.7));
+  const SurfaceTerrainModel truth = gridModel(rollingHills, 0.002);
+  const SurfaceTerrainModel tilted =
+      gridModel([&](double x, double y) { return rotatedHeight(rollingHills, tiltRotation(t), anchor, x, y); }, 0.002);
+  EkfSettings settings;
+  settings.estimate_model_tilt = estimate_tilt;
+  const double dt = 0.1, speed = 0.5;  // horizontal m/s, along +x
+  const auto pose = [&](int k) {
+    const Eigen::Vector3d p(-7.0 + speed * dt * k, 0.7, 0.0);
+    const TerrainPrediction at = *truth.predict(p, 0.0);
+    return makeTransform({p.x(), p.y(), at.z_m}, at.attitude);
+  };
+  Matrix6d P0 = Matrix6d::Identity() * 1e-6;
+  P0(kStatePitch, kStatePitch) = P0(kStateRoll, kStateRoll) = 0.003 * 0.003;  // the scan pose's attitude
+  PoseEkf ekf(stateFromPose(pose(0)), P0, settings);
+  ekf.beginTerrainModel(anchor);
+  const int steps = 280;  // 14 m
+  for (int k = 1; k <= steps; ++k) {
+    const Eigen::Isometry3d a = pose(k - 1), b = pose(k);
+    const Eigen::AngleAxisd turn(a.linear().transpose() * b.linear());
+    const Eigen::Vector3d w = turn.axis() * turn.angle() / dt;
+    const double v = (b.translation() - a.translation()).norm() / dt;
+    ekf.predict(v, w, dt);
+    ekf.updateAttitude(eulerFromRotation(b.linear()));
+    ekf.updateTerrain(tilted);
+  }
+  return {(ekf.state().head<2>() - pose(steps).translation().head<2>()).norm(), ekf.state().segment<2>(kStateTiltX),
+          ekf.covariance().block<2, 2>(kStateTiltX, kStateTiltX)};
+}
+
+TEST(EkfTilt, TheFilterLearnsAModelsTiltAlongADriveAndItsPositionErrorShrinks) {
+  const Eigen::Vector2d t(0.002, -0.0025);  // 0.11 and 0.14 deg: within the scan pose's 0.17 deg 1-sigma
+  const TiltDrive fixed = driveOverATiltedModel(false, t);
+  const TiltDrive learned = driveOverATiltedModel(true, t);
+  std::cout << "position error: tilt fixed " << fixed.position_error_m << " m, learned " << learned.position_error_m
+            << " m; tilt " << learned.tilt.transpose() << " (true " << t.transpose() << "), sigma "
+            << learned.tilt_covariance.diagonal().cwiseSqrt().transpose() << "\n";
+  EXPECT_EQ(fixed.tilt, Eigen::Vector2d::Zero());
+  EXPECT_EQ(fixed.tilt_covariance, Eigen::Matrix2d::Zero());
+  // Consistent: the estimate within 3 sigma of the true tilt (Mahalanobis, 2 dof, 99.9 %: 13.8), and learned:
+  // its sigma well under the prior's 0.003 rad.
+  const Eigen::Vector2d e = learned.tilt - t;
+  EXPECT_LT(e.dot(learned.tilt_covariance.ldlt().solve(e)), 13.8);
+  EXPECT_LT(std::sqrt(learned.tilt_covariance.trace()), 0.003);
+  EXPECT_LT(learned.position_error_m, fixed.position_error_m);
+}
+
+TEST(EkfTilt, SwitchedOffTheTiltStatesStayExactlyZeroWithZeroVariance) {
+  const AnalyticTerrain terrain;
+  EkfSettings settings;
+  settings.terrain_update_spacing_m = 0.0;
+  Vector6d s0;
+  s0 << 0.3, -0.2, 0.0, 0.4, 0.02, -0.01;
+  PoseEkf ekf(s0, Matrix6d::Identity() * 1e-3, settings);
+  for (int k = 0; k < 50; ++k) {
+    if (k % 10 == 0) ekf.beginTerrainModel(ekf.state().head<3>());
+    ekf.predict(0.4, Eigen::Vector3d(0.01, -0.02, 0.03), 0.1);
+    ekf.updateAttitude({0.4, 0.02, -0.01});
+    ekf.updateTerrain(terrain);
+  }
+  EXPECT_EQ(ekf.state().segment<2>(kStateTiltX), Eigen::Vector2d::Zero());
+  EXPECT_TRUE(ekf.covariance().middleRows<2>(kStateTiltX).isZero(0.0));
+  EXPECT_TRUE(isSymmetricPositiveDefinite(ekf.covariance()));
 }
 
 }  // namespace

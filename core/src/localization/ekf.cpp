@@ -146,9 +146,9 @@ void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
   if (!(dt >= 0.0) || !std::isfinite(v) || !w.allFinite())
     throw std::invalid_argument("PoseEkf::predict: dt must be >= 0 and the inputs finite");
   last_jacobian_.setIdentity();
-  if (dt == 0.0) return;
+  if (dt == 0.0 && !pending_tilt_prior_) return;
   EkfCovariance F = predictJacobian(s_, v, w, dt);
-  const EkfCovariance Q = processNoise(s_, v, dt);
+  EkfCovariance Q = processNoise(s_, v, dt);
   s_ = predictState(s_, v, w, dt);
   if (settings_.estimate_odometry_scale) {
     // q's Gauss-Markov mean reversion towards 1 over dt.
@@ -156,9 +156,37 @@ void PoseEkf::predict(double v, const Eigen::Vector3d& w, double dt) {
     s_[kStateScale] = 1.0 + phi * (s_[kStateScale] - 1.0);
     F.row(kStateScale) *= phi;
   }
+  if (pending_tilt_prior_) {
+    // A new model's tilt: independent of the old one and of the rest of the state, its prior as the noise.
+    s_.segment<2>(kStateTiltX).setZero();
+    F.middleRows<2>(kStateTiltX).setZero();
+    Q.block<2, 2>(kStateTiltX, kStateTiltX) = *pending_tilt_prior_;
+    pending_tilt_prior_.reset();
+  }
   P_ = F * P_ * F.transpose() + Q;
   last_jacobian_ = F;
   P_ = 0.5 * (P_ + P_.transpose());
+}
+
+Eigen::Matrix2d PoseEkf::tiltToAttitude(double yaw) {
+  // A rotation w = (tx, ty, 0) about W's axes is R_z(-yaw) w = (c tx + s ty, -s tx + c ty, 0) about the level
+  // body axes: roll about x_B, pitch about y_B (rotation.h's convention, positive pitch = nose down).
+  const double c = std::cos(yaw), s = std::sin(yaw);
+  Eigen::Matrix2d G;
+  G << -s, c,  // pitch
+      c, s;    // roll
+  return G;
+}
+
+void PoseEkf::beginTerrainModel(const Eigen::Vector3d& anchor_W) {
+  last_terrain_xy_.reset();
+  terrain_anchor_W_ = anchor_W;
+  if (!settings_.estimate_model_tilt) return;
+  // The model inherits the scan pose's attitude error e = (pitch, roll) error; as a tilt about W's axes that is
+  // G^-1 e = G e (G is its own inverse), so its covariance is G P_e G^T.
+  const Eigen::Matrix2d G = tiltToAttitude(s_[kStateYaw]);
+  const Eigen::Matrix2d P_e = P_.block<2, 2>(kStatePitch, kStatePitch);
+  pending_tilt_prior_ = G * P_e * G.transpose();
 }
 
 double PoseEkf::mahalanobis(const Eigen::VectorXd& y, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R) const {
@@ -192,7 +220,8 @@ double PoseEkf::updateAttitude(const EulerZYX& m) {
 }
 
 std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfState& s, const TerrainModel& model,
-                                                                     const EkfSettings& settings) {
+                                                                     const EkfSettings& settings,
+                                                                     const Eigen::Vector3d& anchor_W) {
   const std::optional<TerrainPrediction> p = model.predict(s.head<3>(), s[kStateYaw]);
   if (!p) return std::nullopt;
   // Rows of the prediction: yaw, pitch, roll, z; columns of its Jacobian: x, y, z, yaw.
@@ -217,10 +246,37 @@ std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfSt
     c.noise(row, row) = p->sigma[q] * p->sigma[q] + floor * floor;
     ++row;
   }
+  // The model's tilt (tx, ty) about the anchor, taken out of its prediction: the true attitude is the model's minus
+  // G(yaw) t, the true height the model's minus tx (y - y0) - ty (x - x0).
+  const double tx = s[kStateTiltX], ty = s[kStateTiltY];
+  const Eigen::Matrix2d G = tiltToAttitude(s[kStateYaw]);
+  const double c_yaw = std::cos(s[kStateYaw]), s_yaw = std::sin(s[kStateYaw]);
+  Eigen::Matrix2d dG_dyaw;
+  dG_dyaw << -c_yaw, -s_yaw, -s_yaw, c_yaw;
+  row = 0;
+  for (int q = 0; q < 4; ++q) {
+    if (!present[q]) continue;
+    if (q == 1 || q == 2) {
+      const int k = q - 1;  // G's row: pitch, roll
+      c.residual[row] += G(k, 0) * tx + G(k, 1) * ty;
+      c.jacobian(row, kStateTiltX) += G(k, 0);
+      c.jacobian(row, kStateTiltY) += G(k, 1);
+      c.jacobian(row, kStateYaw) += dG_dyaw(k, 0) * tx + dG_dyaw(k, 1) * ty;
+    } else if (q == 3) {
+      const double dx = s[kStateX] - anchor_W.x(), dy = s[kStateY] - anchor_W.y();
+      c.residual[row] += tx * dy - ty * dx;
+      c.jacobian(row, kStateTiltX) += dy;
+      c.jacobian(row, kStateTiltY) -= dx;
+      c.jacobian(row, kStateX) -= ty;
+      c.jacobian(row, kStateY) += tx;
+    }
+    ++row;
+  }
   return c;
 }
 
 TerrainUpdateOutcome PoseEkf::updateTerrain(const TerrainModel& model) {
+  if (pending_tilt_prior_) predict(0.0, Eigen::Vector3d::Zero(), 0.0);  // the new model's tilt prior first
   const Eigen::Vector2d xy = s_.head<2>();
   if (last_terrain_xy_ && (xy - *last_terrain_xy_).norm() < settings_.terrain_update_spacing_m)
     return TerrainUpdateOutcome::NotDue;

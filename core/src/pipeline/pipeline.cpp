@@ -360,7 +360,7 @@ struct OnlinePipeline::Impl {
       snapshot.build_s = (out.merged ? 0.0 : transform_s) + secondsSince(t0);
       result.terrain_models.push_back(std::move(snapshot));
       terrain = &result.terrain_models.back().model();
-      ekf->resetTerrainSpacing();
+      ekf->beginTerrainModel(T_W_B.translation());
     }
     latest_scan_W = std::move(scan_W);
     newest = ProcessedScan{std::move(pending.scan), result.scans.size(), out.T_W_B_prior, std::move(labels).value()};

@@ -21,6 +21,7 @@ std::string runVariantName(const PipelineSettings& s) {
   }
   // The estimator upgrades apply to every method.
   if (s.ekf.estimate_odometry_scale) name += "-scale";
+  if (s.ekf.estimate_model_tilt) name += "-tilt";
   if (s.smooth) name += "-smooth";
   return name;
 }

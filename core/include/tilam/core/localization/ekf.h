@@ -1,7 +1,7 @@
 #pragma once
 // The pose EKF of TILAM (docs/method.md §EKF, the paper's eq. 10-11 with its errata).
 //
-// State s = [x y z yaw pitch roll bx by bz q]: the paper's six -- the base origin in W (metres) and the
+// State s = [x y z yaw pitch roll bx by bz q tx ty]: the paper's six -- the base origin in W (metres) and the
 // attitude of B in W in the one convention of rotation.h (ZYX, positive pitch = nose down; the paper's
 // alpha = -pitch) -- plus the three gyro biases (rad/s). The biases are ours (docs/method.md §Deviations): an
 // unmodelled gyro bias makes the integrated attitude lag the IMU's while the filter is confident of it, and on
@@ -14,6 +14,16 @@
 // slip through the covariance, and the filter carries it forward instead of treating slip as white. Switched off,
 // q stays exactly 1 with zero variance (the slip is then a random walk of the position in the process noise, as
 // before): an inactive state, never updated.
+//
+// The model-tilt states (tx, ty) (ours, switchable: EkfSettings::estimate_model_tilt) are the small rotation about
+// W's x and y axes, through the scan position, by which the current terrain model is tilted against the true
+// terrain: the model is fitted to ground points placed with the scan pose, so it inherits that pose's pitch and
+// roll error, and on gentle terrain a 0.1 deg tilt biases every constraint of the interval alike (docs/method.md
+// §Estimator upgrades). Each new model restarts them (beginTerrainModel): mean 0, covariance the scan pose's
+// pitch and roll covariance turned into W's axes, no correlation with the rest of the state (the IMU re-measures
+// the attitude at its rate, so the scan-time attitude error and the present one decorrelate within seconds). The
+// restart takes effect at the next predict(), as a transition with zero rows for the tilt and the prior as its
+// noise, so the smoother's record stays a Markov chain. Switched off, they stay exactly 0 with zero variance.
 //
 // Prediction (eq. 10): p += dt * R(yaw, pitch, roll) * (q v, 0, 0) with v the encoder forward speed (no slip
 // sideways or up, as the paper assumes), and (yaw, pitch, roll) += dt * E(pitch, roll) * (w - b) with w the
@@ -29,10 +39,13 @@
 //     angles directly with that prediction. We split it in two equivalent, better-conditioned parts: the IMU
 //     measures the attitude states (above), and the terrain adds the constraint
 //         0 = (pitch, roll[, yaw]) - model(x, y, z, yaw)   and   0 = z - model_z(x, y, yaw),
-//     whose noise is the model's own uncertainty. Together they carry the paper's information (IMU attitude
-//     against the model at the state), keep the IMU noise and the model error apart (they are independent),
-//     and keep the attitude states observed, which the prediction needs. A terrain constraint is applied at
-//     most once per terrain_update_spacing_m of travel: the model error is a function of position, so
+//     whose noise is the model's own uncertainty. With the tilt states the model's prediction is first
+//     untilted: attitude - G(yaw) (tx, ty) and z - (tx (y - y0) - ty (x - x0)), (x0, y0) the model's anchor, with
+//     G(yaw) = [[-sin yaw, cos yaw], [cos yaw, sin yaw]] the pitch and roll of a small W-axis rotation seen at
+//     heading yaw (exact at zero pitch and roll; 1.5 % off at 10 deg, on a 0.1 deg tilt). Together they carry the
+//     paper's information (IMU attitude against the model at the state), keep the IMU noise and the model error apart
+//     (they are independent), and keep the attitude states observed, which the prediction needs. A terrain constraint
+//     is applied at most once per terrain_update_spacing_m of travel: the model error is a function of position, so
 //     repeating it at the same place (standing) would count the same error many times.
 //   * Pose (ICP): an accepted merge measures the whole pose with the covariance of the registration.
 //
@@ -52,8 +65,8 @@ namespace tilam {
 /// A pose as [x y z yaw pitch roll], and its covariance.
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
-/// The EKF state [x y z yaw pitch roll bx by bz q], and its covariance.
-inline constexpr int kEkfStateSize = 10;
+/// The EKF state [x y z yaw pitch roll bx by bz q tx ty], and its covariance.
+inline constexpr int kEkfStateSize = 12;
 using EkfState = Eigen::Matrix<double, kEkfStateSize, 1>;
 using EkfCovariance = Eigen::Matrix<double, kEkfStateSize, kEkfStateSize>;
 
@@ -65,8 +78,10 @@ enum EkfIndex : int {
   kStateYaw = 3,
   kStatePitch = 4,
   kStateRoll = 5,
-  kStateBiasX = 6,  ///< gyro bias about x_B, rad/s (then y_B, z_B)
-  kStateScale = 9,  ///< odometry scale q: ground speed / encoder speed (1 when not estimated)
+  kStateBiasX = 6,   ///< gyro bias about x_B, rad/s (then y_B, z_B)
+  kStateScale = 9,   ///< odometry scale q: ground speed / encoder speed (1 when not estimated)
+  kStateTiltX = 10,  ///< the terrain model's tilt about x_W, rad (0 when not estimated); then about y_W
+  kStateTiltY = 11,
 };
 
 /// The pose of a pose vector (the first six entries of a state), and back.
@@ -85,6 +100,9 @@ struct EkfSettings {
   /// Estimate the odometry scale q (`--estimate-scale`): the slip becomes a state, learned from every position
   /// measurement, instead of process noise.
   bool estimate_odometry_scale = false;
+  /// Estimate each terrain model's tilt (tx, ty) (`--estimate-tilt`): the scan pose's pitch and roll error that
+  /// the model inherits, learned from the interval's constraints instead of biasing them all.
+  bool estimate_model_tilt = false;
   double lateral_speed_fraction = 0.01;       ///< sideways and vertical slip, 1 sigma, fraction of the speed
   double rate_noise_rad_s = 0.002;            ///< white noise of the IMU body rates
   double rate_bias_rad_s = 0.001;             ///< 1 sigma of the gyro bias at the start (the bias states' prior)
@@ -150,8 +168,11 @@ class PoseEkf {
   /// The settings' ICP floors are added to its diagonal. Returns the squared Mahalanobis distance.
   double updatePose(const Eigen::Isometry3d& T_W_B, const Matrix6d& covariance);
 
-  /// Restarts the spacing of terrain constraints (after a new terrain model is installed).
-  void resetTerrainSpacing() noexcept { last_terrain_xy_.reset(); }
+  /// A new terrain model, fitted to a scan taken at the current state (its base position `anchor_W`), serves
+  /// from now on: restarts the spacing of terrain constraints and, with estimate_model_tilt, the tilt states
+  /// (header comment; in effect from the next predict(), or updateTerrain() if that comes first).
+  void beginTerrainModel(const Eigen::Vector3d& anchor_W);
+  const Eigen::Vector3d& terrainAnchor() const noexcept { return terrain_anchor_W_; }
 
   // The pieces, exposed for the tests (finite differences, closed-form Kalman filter).
   /// The predicted state (eq. 10).
@@ -166,6 +187,8 @@ class PoseEkf {
 
   /// The terrain constraint at s: residual r(s) (0 is the measurement), its Jacobian dr/ds and its noise
   /// covariance; rows are the predicted quantities in the order yaw, pitch, roll, z (those the model predicts).
+  /// The tilt states of s untilt the model about `anchor_W` (header comment); with zero tilt the anchor does not
+  /// matter.
   struct TerrainConstraint {
     Eigen::VectorXd residual;
     Eigen::MatrixXd jacobian;
@@ -173,12 +196,15 @@ class PoseEkf {
   };
   /// Empty when the model does not cover s.
   std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model) const {
-    return terrainConstraint(s, model, settings_);
+    return terrainConstraint(s, model, settings_, terrain_anchor_W_);
   }
   /// The same under `settings` (its terrain floors), without a filter: what terrain/observability.h uses, so that
   /// its information is that of the constraint the filter applies.
   static std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model,
-                                                            const EkfSettings& settings);
+                                                            const EkfSettings& settings,
+                                                            const Eigen::Vector3d& anchor_W = Eigen::Vector3d::Zero());
+  /// The small-rotation map G(yaw) of the header comment: (pitch, roll) offsets of a tilt (tx, ty) about W's axes.
+  static Eigen::Matrix2d tiltToAttitude(double yaw_rad);
 
  private:
   // Kalman update with innovation y = z - h(s) (angles already wrapped), H = dh/ds, noise R. Returns y^T S^-1 y.
@@ -189,6 +215,9 @@ class PoseEkf {
   EkfCovariance P_;
   EkfSettings settings_;
   std::optional<Eigen::Vector2d> last_terrain_xy_;
+  Eigen::Vector3d terrain_anchor_W_ = Eigen::Vector3d::Zero();
+  /// The tilt prior of a model begun since the last predict(), which applies it.
+  std::optional<Eigen::Matrix2d> pending_tilt_prior_;
   EkfCovariance last_jacobian_ = EkfCovariance::Identity();
 };
 
