@@ -14,8 +14,10 @@
 #include <utility>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "model_test_env.h"
+#include "tilam/core/terrain/observability.h"
 
 namespace tilam::inspector {
 namespace {
@@ -116,6 +118,204 @@ TEST(ScenesTest, SurfaceTerrainHasTwoTrianglesPerCoveredCell) {
   const Scene scene = terrainScene(snapshot, {}, {});
   EXPECT_EQ(scene.surfaces.front().triangles.size(), 2 * cells);
   EXPECT_EQ(scene.surfaces.front().vertices.size(), grid.size());
+}
+
+// Oracle: observabilityMap (core, terrain/observability.h) on the same model with the run's heading, computed
+// here: the surface's vertex k is the grid's node k (terrainMesh), its value 1 / sqrt(h^T I h) there.
+TEST(ScenesTest, SigmaColouringIsOneConstraintsAlongTrackSigmaAtEachNode) {
+  const PipelineResult& run = *inspector_test::runs().at(LocalizationMethod::Tilam);
+  ASSERT_FALSE(run.terrain_models.empty());
+  const TerrainSnapshot& snapshot = run.terrain_models.front();
+  ASSERT_TRUE(snapshot.surface);
+  const Scene scene = terrainScene(snapshot, {}, run.trajectory, TerrainColoring::Sigma, run.settings.ekf);
+  ASSERT_EQ(scene.surfaces.size(), 1u);
+  const SurfaceLayer& surface = scene.surfaces.front();
+  EXPECT_TRUE(surface.log_scale);
+  EXPECT_EQ(surface.value_min, kSigmaColorMinM);
+  EXPECT_EQ(surface.value_max, kSigmaColorMaxM);
+  EXPECT_EQ(surface.value_title, "sigma (m, log)");
+  EXPECT_NE(surface.legend.find("predicted along-track 1-sigma of one terrain constraint"), std::string::npos);
+  const ObservabilityMap map =
+      observabilityMap(*snapshot.surface, nearestPoseHeading(run.trajectory), run.settings.ekf);
+  ASSERT_EQ(surface.values.size(), map.size());
+  std::size_t finite = 0, covered = 0;
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    const double information = map.along_information[k];
+    covered += !std::isnan(information);
+    if (std::isnan(information) || information <= 1e-12) {
+      EXPECT_TRUE(std::isnan(surface.values[k])) << k << ": " << surface.values[k];
+      continue;
+    }
+    ++finite;
+    EXPECT_NEAR(surface.values[k], 1.0 / std::sqrt(information), 1e-12 * surface.values[k]) << k;
+  }
+  // The paper scenario's hills: most of the footprint-covered nodes tell something along track.
+  EXPECT_GT(covered, map.size() / 4);
+  EXPECT_GT(finite, covered / 2) << finite << " of " << covered;
+  // buildView's Terrain view with --terrain-color sigma is this scene.
+  ViewRequest request{ViewKind::Terrain, snapshot.scan_index, LocalizationMethod::Tilam, {}};
+  request.terrain_coloring = TerrainColoring::Sigma;
+  Result<std::vector<Scene>> built = buildView(inspector_test::document(), inspector_test::runs(), request);
+  ASSERT_TRUE(built) << built.message();
+  const std::vector<double>& shown = built->front().surfaces.front().values;
+  ASSERT_EQ(shown.size(), surface.values.size());
+  for (std::size_t k = 0; k < shown.size(); ++k)
+    EXPECT_TRUE(shown[k] == surface.values[k] || (std::isnan(shown[k]) && std::isnan(surface.values[k]))) << k;
+}
+
+// Without a path there is no heading: the worst one, observabilityMap's worst_along_information, and the colour
+// bar says so.
+TEST(ScenesTest, SigmaColouringWithoutAPathIsTheWorstHeadings) {
+  const PipelineResult& run = *inspector_test::runs().at(LocalizationMethod::Tilam);
+  const TerrainSnapshot& snapshot = run.terrain_models.front();
+  const Scene scene = terrainScene(snapshot, {}, {}, TerrainColoring::Sigma, run.settings.ekf);
+  const SurfaceLayer& surface = scene.surfaces.front();
+  EXPECT_EQ(surface.value_title, "worst sigma (m, log)");
+  bool said = false;
+  for (const std::string& note : scene.notes) said = said || note.find("at the worst heading") != std::string::npos;
+  EXPECT_TRUE(said) << "no caption line says the heading is the worst";
+  const ObservabilityMap map = observabilityMap(*snapshot.surface, {}, run.settings.ekf);
+  ASSERT_EQ(surface.values.size(), map.size());
+  std::size_t finite = 0;
+  for (std::size_t k = 0; k < map.size(); ++k) {
+    const double information = map.worst_along_information[k];
+    if (std::isnan(information) || information <= 1e-12) {
+      EXPECT_TRUE(std::isnan(surface.values[k])) << k;
+    } else {
+      ++finite;
+      EXPECT_NEAR(surface.values[k], 1.0 / std::sqrt(information), 1e-12 * surface.values[k]) << k;
+    }
+  }
+  EXPECT_GT(finite, 0u);
+}
+
+// A plane tells nothing along track (docs/method.md §Observability): every vertex has no value (grey), and the
+// caption says so. A tilted plane, 0.1 m/m up along x, fitted from its points.
+TEST(ScenesTest, SigmaColouringOfAPlaneIsNoInformationEverywhere) {
+  PointCloud ground;
+  for (int i = 0; i <= 120; ++i)
+    for (int j = 0; j <= 120; ++j) {
+      const double x = 0.05 * i, y = 0.05 * j;
+      ground.points.emplace_back(x, y, 0.1 * x);
+      ground.label.push_back(PointLabel::Ground);
+    }
+  Result<SurfaceTerrainModel> model = SurfaceTerrainModel::build(ground, RobotGeometry{}, SurfaceTerrainSettings{});
+  ASSERT_TRUE(model) << model.message();
+  TerrainSnapshot snapshot;
+  snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(*model));
+  Trajectory path;
+  for (int k = 0; k <= 10; ++k) {
+    StampedPose p;
+    p.t_s = k;
+    p.T_W_B.translation() = Eigen::Vector3d(0.5 + 0.5 * k, 3.0, 0.0);
+    path.push_back(p);
+  }
+  for (const Trajectory& heading_from : {path, Trajectory{}}) {
+    const Scene scene = terrainScene(snapshot, ground, heading_from, TerrainColoring::Sigma, EkfSettings{});
+    const SurfaceLayer& surface = scene.surfaces.front();
+    ASSERT_FALSE(surface.values.empty());
+    ASSERT_FALSE(surface.triangles.empty()) << "the plane is covered";
+    for (double v : surface.values) EXPECT_TRUE(std::isnan(v)) << v;
+    EXPECT_FALSE(surface.nan_legend.empty());
+    bool said = false;
+    for (const std::string& note : scene.notes) said = said || note.find("none anywhere") != std::string::npos;
+    EXPECT_TRUE(said) << "no caption line says the terrain tells nothing";
+  }
+}
+
+// The paper model has no grid: its triangles' corners are sampled with terrainObservability (the oracle here).
+TEST(ScenesTest, SigmaColouringOfThePaperModelSamplesItsTrianglesCorners) {
+  PipelineSettings settings;
+  settings.terrain = TerrainModelKind::Paper;
+  Result<std::shared_ptr<const PipelineResult>> run = runMethod(inspector_test::document(), settings);
+  ASSERT_TRUE(run) << run.message();
+  const TerrainSnapshot& snapshot = (*run)->terrain_models.front();
+  ASSERT_TRUE(snapshot.paper);
+  const EkfSettings& ekf = (*run)->settings.ekf;
+  const Scene scene = terrainScene(snapshot, {}, (*run)->trajectory, TerrainColoring::Sigma, ekf);
+  const SurfaceLayer& surface = scene.surfaces.front();
+  ASSERT_EQ(surface.values.size(), surface.vertices.size());
+  const HeadingFunction heading = nearestPoseHeading((*run)->trajectory);
+  std::size_t finite = 0;
+  for (std::size_t k = 0; k < surface.vertices.size(); ++k) {
+    const Eigen::Vector2d xy = surface.vertices[k].head<2>();
+    const std::optional<TerrainObservability> o = terrainObservability(*snapshot.paper, xy, heading(xy), ekf);
+    if (!o || !(o->along_information > 1e-12)) {
+      EXPECT_TRUE(std::isnan(surface.values[k])) << k;
+    } else {
+      ++finite;
+      EXPECT_NEAR(surface.values[k], 1.0 / std::sqrt(o->along_information), 1e-12 * surface.values[k]) << k;
+    }
+  }
+  EXPECT_GT(finite, surface.values.size() / 2);
+}
+
+// Oracles: the covariance of the pose each band point sits on (its largest eigenvalue by Eigen's solver), and
+// the path's own direction there from the trajectory's poses about 0.25 m either side.
+TEST(ScenesTest, TrajectoryViewHasTilamsSigmaBandOfItsCovariances) {
+  Result<std::vector<Scene>> scenes = buildView(inspector_test::document(), inspector_test::runs(),
+                                                {ViewKind::Trajectory, -1, LocalizationMethod::Tilam, {}});
+  ASSERT_TRUE(scenes) << scenes.message();
+  const Scene& scene = scenes->front();
+  ASSERT_EQ(scene.bands.size(), 1u);
+  const BandLayer& band = scene.bands.front();
+  EXPECT_EQ(band.legend, "TILAM ±1 sigma (EKF)");
+  const PipelineResult& run = *inspector_test::runs().at(LocalizationMethod::Tilam);
+  const Trajectory& t = run.trajectory;
+  ASSERT_EQ(run.position_covariance_xy_m2.size(), t.size());
+  ASSERT_GE(band.centre.size(), 10u);
+  ASSERT_EQ(band.half_width_m.size(), band.centre.size());
+  ASSERT_EQ(band.left.size(), band.centre.size());
+  ASSERT_EQ(band.right.size(), band.centre.size());
+  // Decimated: a point about every kSigmaBandSpacingM of the path, from its first pose to its last.
+  EXPECT_EQ(band.centre.front(), t.front().T_W_B.translation());
+  EXPECT_EQ(band.centre.back(), t.back().T_W_B.translation());
+  const double length = pathLength(t);
+  EXPECT_LE(static_cast<double>(band.centre.size()), length / kSigmaBandSpacingM + 2.0);
+  EXPECT_GE(static_cast<double>(band.centre.size()), 0.8 * length / kSigmaBandSpacingM);
+  double widest = 0.0;
+  std::size_t from = 0;
+  for (std::size_t i = 0; i < band.centre.size(); ++i) {
+    if (i + 1 < band.centre.size() && i > 0) {
+      EXPECT_GE((band.centre[i] - band.centre[i - 1]).head<2>().norm(), kSigmaBandSpacingM) << i;
+    }
+    std::size_t k = from;
+    while (k < t.size() && t[k].T_W_B.translation() != band.centre[i]) ++k;
+    ASSERT_LT(k, t.size()) << "band point " << i << " is on no pose";
+    from = k;
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(run.position_covariance_xy_m2[k]);
+    const double w = std::sqrt(eigen.eigenvalues()(1));
+    EXPECT_NEAR(band.half_width_m[i], w, 1e-12) << i;
+    widest = std::max(widest, w);
+    const Eigen::Vector3d to_left = band.left[i] - band.centre[i];
+    EXPECT_NEAR(to_left.norm(), w, 1e-9) << i;
+    EXPECT_NEAR((band.centre[i] - band.right[i] - to_left).norm(), 0.0, 1e-9) << i << ": right mirrors left";
+    EXPECT_EQ(to_left.z(), 0.0) << i;
+    // On the path's normal, to its left: the path's direction from the poses ~0.25 m before and after.
+    std::size_t a = k, b = k;
+    while (a > 0 && (t[k].T_W_B.translation() - t[a].T_W_B.translation()).head<2>().norm() < 0.25) --a;
+    while (b + 1 < t.size() && (t[b].T_W_B.translation() - t[k].T_W_B.translation()).head<2>().norm() < 0.25) ++b;
+    const Eigen::Vector2d direction = (t[b].T_W_B.translation() - t[a].T_W_B.translation()).head<2>().normalized();
+    if (w > 0.0) {
+      const Eigen::Vector2d n = to_left.head<2>() / w;
+      EXPECT_LT(std::abs(n.dot(direction)), 0.1) << i << ": not on the normal";
+      EXPECT_GT(direction.x() * n.y() - direction.y() * n.x(), 0.9) << i << ": not to the left";
+    }
+  }
+  EXPECT_GT(widest, 0.0);
+  bool noted = false;
+  for (const std::string& note : scene.notes) noted = noted || note.rfind(band.legend + ": half-width", 0) == 0;
+  EXPECT_TRUE(noted);
+  // A run without covariances has no band.
+  PipelineResult bare = run;
+  bare.position_covariance_xy_m2.clear();
+  EXPECT_TRUE(sigmaBand(bare, LocalizationMethod::Tilam).centre.empty());
+}
+
+TEST(ScenesTest, TerrainColoringNamesRoundTrip) {
+  for (TerrainColoring c : {TerrainColoring::Slope, TerrainColoring::Sigma})
+    EXPECT_EQ(terrainColoringFromString(toString(c)), c);
+  EXPECT_FALSE(terrainColoringFromString("height"));
 }
 
 TEST(ScenesTest, MergeViewShowsTheSourceBeforeAndAfterOverTheSameTarget) {

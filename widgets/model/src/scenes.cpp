@@ -7,6 +7,7 @@
 #include "tilam/core/format.h"
 #include "tilam/core/pipeline/evaluation.h"
 #include "tilam/core/rotation.h"
+#include "tilam/core/terrain/observability.h"
 #include "tilam/core/terrain/paper_terrain_model.h"
 #include "tilam/core/terrain/surface_terrain_model.h"
 #include "tilam/core/terrain/terrain_mesh.h"
@@ -24,7 +25,66 @@ const PipelineResult& runOf(const MethodRuns& runs, LocalizationMethod method) {
   return *it->second;
 }
 
+// terrain/observability.h: information under this (a sigma of 1e6 m) is round-off, not information.
+constexpr double kNegligibleInformation = 1e-12;  // 1/m^2
+constexpr int kHeadingsSampled = 36;              // over [0, pi), as observabilityMap's default
+
+// 1 / sqrt(information), NaN where it tells nothing (or nothing is known).
+double sigmaOrNaN(double information) {
+  return information > kNegligibleInformation ? 1.0 / std::sqrt(information) : std::nan("");
+}
+
+// The predicted along-track sigma of one terrain constraint at each vertex of the snapshot's mesh (the surface
+// model's vertices are its grid's nodes, terrainMesh), at the path's heading or, without a path, the worst one.
+std::vector<double> constraintSigmas(const TerrainSnapshot& snapshot, const TerrainMesh& mesh, const Trajectory& path,
+                                     const EkfSettings& ekf) {
+  const HeadingFunction heading = nearestPoseHeading(path);
+  std::vector<double> sigma(mesh.vertices_W.size(), std::nan(""));
+  if (snapshot.surface) {
+    // The worst heading is a search over headings: only wanted without a path.
+    const ObservabilityMap map = observabilityMap(*snapshot.surface, heading, ekf, path.empty() ? kHeadingsSampled : 1);
+    const std::vector<double>& information = path.empty() ? map.worst_along_information : map.along_information;
+    for (std::size_t k = 0; k < sigma.size() && k < information.size(); ++k) sigma[k] = sigmaOrNaN(information[k]);
+    return sigma;
+  }
+  for (std::size_t k = 0; k < sigma.size(); ++k) {
+    const Eigen::Vector2d xy = mesh.vertices_W[k].head<2>();
+    double information = std::nan("");
+    if (!path.empty()) {
+      if (auto o = terrainObservability(*snapshot.paper, xy, heading(xy), ekf)) information = o->along_information;
+    } else {
+      for (int h = 0; h < kHeadingsSampled; ++h)
+        if (auto o = terrainObservability(*snapshot.paper, xy, M_PI * h / kHeadingsSampled, ekf))
+          information = std::isnan(information) ? o->along_information : std::min(information, o->along_information);
+    }
+    sigma[k] = sigmaOrNaN(information);
+  }
+  return sigma;
+}
+
+// The largest eigenvalue of a symmetric 2 x 2 matrix (the upper triangle's off-diagonal), closed form.
+double largestEigenvalue(const Eigen::Matrix2d& C) {
+  const double mean = 0.5 * (C(0, 0) + C(1, 1)), half_diff = 0.5 * (C(0, 0) - C(1, 1));
+  return mean + std::hypot(half_diff, C(0, 1));
+}
+
 }  // namespace
+
+const char* toString(TerrainColoring coloring) {
+  switch (coloring) {
+    case TerrainColoring::Slope:
+      return "slope";
+    case TerrainColoring::Sigma:
+      return "sigma";
+  }
+  return "?";
+}
+
+std::optional<TerrainColoring> terrainColoringFromString(const std::string& name) {
+  for (TerrainColoring c : {TerrainColoring::Slope, TerrainColoring::Sigma})
+    if (name == toString(c)) return c;
+  return std::nullopt;
+}
 
 const char* toString(ViewKind view) {
   switch (view) {
@@ -73,9 +133,11 @@ Scene scanScene(const PointCloud& scan_W, int scan_index, ColorMode mode, const 
   return scene;
 }
 
-Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path) {
+Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path,
+                   TerrainColoring coloring, const EkfSettings& ekf) {
   Scene scene;
-  SurfaceLayer surface = surfaceOf(snapshot.surface ? terrainMesh(*snapshot.surface) : terrainMesh(*snapshot.paper));
+  const TerrainMesh mesh = snapshot.surface ? terrainMesh(*snapshot.surface) : terrainMesh(*snapshot.paper);
+  SurfaceLayer surface = surfaceOf(mesh);
   surface.name = "terrain";
   surface.legend = "terrain model";
   surface.value_title = "slope (deg)";
@@ -92,6 +154,32 @@ Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, 
   } else {
     scene.notes.push_back(std::to_string(snapshot.paper->triangles().size()) + " triangles along the planned path, " +
                           "steepest " + formatFixed(max_slope, 1) + " deg");
+  }
+  if (coloring == TerrainColoring::Sigma) {
+    // docs/method.md §Observability: what one constraint pins the along-track position to, the cross-track
+    // held. A log ramp: the sigmas span decades (centimetres on a bump, metres on a gentle incline). The text
+    // spells sigma out: VTK's fonts have no Greek.
+    surface.values = constraintSigmas(snapshot, mesh, path, ekf);
+    surface.legend = "terrain model: predicted along-track 1-sigma of one terrain constraint";
+    surface.value_title = path.empty() ? "worst sigma (m, log)" : "sigma (m, log)";
+    surface.value_min = kSigmaColorMinM;
+    surface.value_max = kSigmaColorMaxM;
+    surface.log_scale = true;
+    surface.nan_legend = "no along-track information, or footprint not covered";
+    std::vector<double> finite;
+    for (double v : surface.values)
+      if (std::isfinite(v)) finite.push_back(v);
+    std::sort(finite.begin(), finite.end());
+    std::string line = "predicted along-track 1-sigma of one terrain constraint (" +
+                       std::string(path.empty() ? "at the worst heading" : "at the path's heading") + "): ";
+    if (finite.empty()) {
+      line += "none anywhere (the terrain tells nothing along track)";
+    } else {
+      line += formatFixed(finite.front(), 3) + " .. " + formatFixed(finite.back(), 2) + " m, median " +
+              formatFixed(finite[finite.size() / 2], 3) + " m, at " + thousands(finite.size()) + " of " +
+              thousands(surface.values.size()) + " vertices";
+    }
+    scene.notes.push_back(line);
   }
   scene.surfaces.push_back(std::move(surface));
   if (!ground_W.empty()) {
@@ -118,6 +206,43 @@ Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, 
     scene.polylines.push_back(std::move(line));
   }
   return scene;
+}
+
+BandLayer sigmaBand(const PipelineResult& run, LocalizationMethod method) {
+  BandLayer band;
+  band.name = std::string("sigma band ") + toString(method);
+  band.legend = methodName(method) + " ±1 sigma (EKF)";  // VTK's fonts have the plus-minus, no Greek
+  band.color = methodColor(method);
+  band.opacity = 0.4;
+  const Trajectory& t = run.trajectory;
+  if (t.empty() || run.position_covariance_xy_m2.size() != t.size()) return band;
+  std::vector<std::size_t> kept;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    const Eigen::Vector3d x = t[k].T_W_B.translation();
+    if (kept.empty() || (x - t[kept.back()].T_W_B.translation()).head<2>().norm() >= kSigmaBandSpacingM)
+      kept.push_back(k);
+  }
+  if (kept.back() != t.size() - 1) kept.push_back(t.size() - 1);
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    // The path's direction at the point: from the kept point before to the one after (one-sided at the ends);
+    // the pose's heading where the path does not move.
+    const Eigen::Vector3d before = t[kept[i == 0 ? 0 : i - 1]].T_W_B.translation();
+    const Eigen::Vector3d after = t[kept[std::min(i + 1, kept.size() - 1)]].T_W_B.translation();
+    Eigen::Vector2d direction = (after - before).head<2>();
+    if (direction.norm() < 1e-9) {
+      const double yaw = eulerFromRotation(t[kept[i]].T_W_B.linear()).yaw_rad;
+      direction = Eigen::Vector2d(std::cos(yaw), std::sin(yaw));
+    }
+    direction.normalize();
+    const Eigen::Vector3d normal(-direction.y(), direction.x(), 0.0);
+    const double w = std::sqrt(std::max(0.0, largestEigenvalue(run.position_covariance_xy_m2[kept[i]])));
+    const Eigen::Vector3d centre = t[kept[i]].T_W_B.translation();
+    band.centre.push_back(centre);
+    band.half_width_m.push_back(w);
+    band.left.push_back(centre + w * normal);
+    band.right.push_back(centre - w * normal);
+  }
+  return band;
 }
 
 Scene trajectoryScene(const Session& session, const MethodRuns& runs) {
@@ -148,6 +273,15 @@ Scene trajectoryScene(const Session& session, const MethodRuns& runs) {
     scene.polylines.push_back(std::move(truth));
   }
   if (!session.markers.empty()) scene.markers.push_back(markerLayer(session.markers));
+  if (auto it = runs.find(LocalizationMethod::Tilam); it != runs.end() && it->second) {
+    BandLayer band = sigmaBand(*it->second, LocalizationMethod::Tilam);
+    if (!band.centre.empty()) {
+      const auto [lo, hi] = std::minmax_element(band.half_width_m.begin(), band.half_width_m.end());
+      scene.notes.push_back(band.legend + ": half-width sqrt(largest eigenvalue of the x-y covariance), " +
+                            formatFixed(*lo, 3) + " .. " + formatFixed(*hi, 3) + " m (true scale)");
+      scene.bands.push_back(std::move(band));
+    }
+  }
   const auto context = runs.count(LocalizationMethod::Tilam) ? runs.at(LocalizationMethod::Tilam)
                                                              : (runs.empty() ? nullptr : runs.begin()->second);
   if (context && context->map_W.hasLabel()) {
@@ -348,7 +482,7 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
         if (!model) return model.error().withContext(where);
         TerrainSnapshot snapshot;
         snapshot.surface = std::make_shared<const SurfaceTerrainModel>(std::move(*model));
-        Scene scene = terrainScene(snapshot, ground, {});
+        Scene scene = terrainScene(snapshot, ground, {}, request.terrain_coloring, settings.ekf);
         scene.title = "Terrain model of " + document.path.filename().string();
         return single(std::move(scene));
       }
@@ -357,7 +491,8 @@ Result<std::vector<Scene>> buildView(const InspectorDocument& document, const Me
       if (!snapshot) return Error(where + ": the " + toString(request.method) + " run built no terrain model");
       Result<PointCloud> scan = classifiedScan(document, snapshot->scan_index, settings.ground, &r);
       if (!scan) return scan.error();
-      return single(terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory));
+      return single(terrainScene(*snapshot, withLabel(*scan, PointLabel::Ground), r.trajectory,
+                                 request.terrain_coloring, r.settings.ekf));
     }
     case ViewKind::Trajectory: {
       MethodRuns shown;

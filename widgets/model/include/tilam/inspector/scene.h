@@ -77,16 +77,34 @@ struct MarkerLayer {
   double size_m = 0.35;  ///< arm length of each cross
 };
 
-/// A triangulated surface coloured by one value per vertex (the terrain model's slope).
+/// A triangulated surface coloured by one value per vertex (the terrain model's slope, or the predicted sigma
+/// of its constraint).
 struct SurfaceLayer {
   std::string name;
   std::string legend;
   std::vector<Eigen::Vector3d> vertices;
   std::vector<std::array<int, 3>> triangles;  ///< vertex indices
-  std::vector<double> values;                 ///< one per vertex
+  std::vector<double> values;                 ///< one per vertex; NaN: no value there (drawn in nan_color)
   std::string value_title;                    ///< the colour bar's title, with unit: "slope (deg)"
-  double value_min = 0.0, value_max = 1.0;    ///< colour range
+  double value_min = 0.0, value_max = 1.0;    ///< colour range; values outside take its end colours
+  /// The ramp is spaced by log10 of the value (value_min > 0), the colour bar still labelled in the value's unit.
+  bool log_scale = false;
+  Rgb nan_color{110, 110, 110};  ///< for NaN values
+  std::string nan_legend;        ///< legend entry for NaN values when some vertex has one; empty: none
   double opacity = 1.0;
+};
+
+/// A flat ribbon around a path: a trajectory's uncertainty corridor. At each centre point the ribbon reaches
+/// half_width_m to either side along the horizontal normal of the path, to left and right.
+struct BandLayer {
+  std::string name;
+  std::string legend;
+  std::vector<Eigen::Vector3d> centre;  ///< the path's points the band is built on
+  std::vector<double> half_width_m;     ///< one per centre point
+  std::vector<Eigen::Vector3d> left;    ///< centre + half_width * n, n the path's unit normal to the left
+  std::vector<Eigen::Vector3d> right;   ///< centre - half_width * n
+  Rgb color{40, 140, 255};
+  double opacity = 0.45;
 };
 
 /// One viewport's content.
@@ -97,16 +115,19 @@ struct Scene {
   std::vector<PolylineLayer> polylines;
   std::vector<MarkerLayer> markers;
   std::vector<SurfaceLayer> surfaces;
+  std::vector<BandLayer> bands;  ///< drawn under the polylines
   CameraPreset camera = CameraPreset::ThreeQuarter;
   /// The path the FollowPath and ThreeQuarter presets use (world frame); may be empty.
   std::vector<Eigen::Vector3d> path;
-  /// The camera frames the polylines, markers and surfaces only (a trajectory view), not the points.
+  /// The camera frames the polylines, markers, surfaces and bands only (a trajectory view), not the points.
   bool frame_path_only = false;
   bool show_legend = true;
   /// Show a colour bar for the first cloud layer's Height/Intensity ramp or the first surface's values.
   bool show_color_bar = true;
 
-  bool empty() const { return clouds.empty() && polylines.empty() && markers.empty() && surfaces.empty(); }
+  bool empty() const {
+    return clouds.empty() && polylines.empty() && markers.empty() && surfaces.empty() && bands.empty();
+  }
   std::size_t numPoints() const;
 };
 

@@ -17,8 +17,8 @@ namespace tilam::inspector {
 enum class ViewKind {
   Scan,        ///< one scan, coloured by height (or the chosen mode)
   Ground,      ///< one scan's ground split, ground green and non-ground red (Fig. 3)
-  Terrain,     ///< the terrain model fitted at a scan, coloured by slope, with the path over it (Fig. 8)
-  Trajectory,  ///< the methods' trajectories against the ground-truth markers, from above (Fig. 9-10)
+  Terrain,     ///< the terrain model fitted at a scan, coloured by slope or sigma, with the path over it (Fig. 8)
+  Trajectory,  ///< the methods' trajectories against the ground-truth markers, TILAM's +-1 sigma band (Fig. 9-10)
   Merge,       ///< a scan and the map before and after ICP, side by side (Fig. 7)
   Map,         ///< the global map of a method with its trajectory (Fig. 11)
 };
@@ -26,23 +26,54 @@ enum class ViewKind {
 const char* toString(ViewKind view);  ///< "scan", "ground", "terrain", "trajectory", "merge", "map"
 std::optional<ViewKind> viewKindFromString(const std::string& name);
 
+/// What the Terrain view colours its surface by.
+enum class TerrainColoring {
+  Slope,  ///< the ground's inclination (deg)
+  /// The predicted along-track 1-sigma of one terrain constraint at each node, 1 / sqrt(h^T I h) with I the
+  /// constraint's information of (x, y) and h the run's heading there (terrain/observability.h,
+  /// docs/method.md §Observability).
+  Sigma,
+};
+
+const char* toString(TerrainColoring coloring);  ///< "slope", "sigma"
+std::optional<TerrainColoring> terrainColoringFromString(const std::string& name);
+
+/// The sigma colouring's range (m): a log10 ramp, clamped at its ends.
+inline constexpr double kSigmaColorMinM = 0.05;
+inline constexpr double kSigmaColorMaxM = 2.0;
+/// The poses of the trajectory view's sigma band are at least this far apart (the trajectory has one per IMU
+/// tick).
+inline constexpr double kSigmaBandSpacingM = 0.5;
+
 /// What to show. scan < 0: the view's default (Scan/Ground/Terrain: 0; Merge: the method's second used scan).
 struct ViewRequest {
   ViewKind view = ViewKind::Map;
   int scan = -1;
   LocalizationMethod method = LocalizationMethod::Tilam;
-  std::optional<ColorMode> color;  ///< the cloud colour mode; default per view
+  std::optional<ColorMode> color;                             ///< the cloud colour mode; default per view
+  TerrainColoring terrain_coloring = TerrainColoring::Slope;  ///< the Terrain view's surface colours
 };
 
 /// Scan/Ground scene of one classified scan (classifiedScan()); `truth` = the scan's true labels if known.
 Scene scanScene(const PointCloud& scan_W, int scan_index, ColorMode mode, const std::vector<PointLabel>& truth = {});
 
-/// The terrain model of `snapshot` as a surface coloured by slope, with the ground points it was fitted to
-/// (optional) and the run's path over it.
-Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path);
+/// The terrain model of `snapshot` as a surface coloured by `coloring`, with the ground points it was fitted to
+/// (optional) and the run's path over it. Sigma: the along-track 1-sigma of one constraint under `ekf`'s terrain
+/// noise, at the heading of the path's nearest pose (nearestPoseHeading); with an empty path at the worst
+/// heading (the smallest h^T I h over the headings), as the colour bar's title says. NaN (grey) where the model
+/// does not cover the robot's footprint or the constraint tells nothing along track (a plane, a constant slope).
+/// The surface model is sampled at its grid's nodes, the paper model at its triangles' corners.
+Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, const Trajectory& path,
+                   TerrainColoring coloring = TerrainColoring::Slope, const EkfSettings& ekf = {});
 
-/// Every run's trajectory (TILAM solid, the others dashed), the ground truth, the markers, the TILAM map's
-/// non-ground points for context; from above.
+/// The predicted +-1 sigma band of a run: at its poses kSigmaBandSpacingM apart (and the last), half-width
+/// sqrt(lambda_max(C)) with C the x-y position covariance at the pose (PipelineResult::position_covariance_xy_m2,
+/// the smoothed one of a smoothed run): the horizontal 1-sigma corridor in the least certain direction, an upper
+/// bound of the along- and cross-track sigmas. Empty (no centre points) when the run has no covariances.
+BandLayer sigmaBand(const PipelineResult& run, LocalizationMethod method);
+
+/// Every run's trajectory (TILAM solid, the others dashed) with TILAM's sigmaBand, the ground truth, the
+/// markers, the TILAM map's non-ground points for context; from above.
 Scene trajectoryScene(const Session& session, const MethodRuns& runs);
 
 /// A merge proposal before (left) and after (right) ICP, with the quality numbers.
