@@ -60,6 +60,7 @@
 
 namespace tilam::widgets {
 
+using inspector::BandLayer;
 using inspector::CameraPreset;
 using inspector::CloudColors;
 using inspector::CloudLayer;
@@ -91,14 +92,14 @@ struct Bounds {
   Eigen::Vector3d center() const { return valid() ? Eigen::Vector3d(0.5 * (lo + hi)) : Eigen::Vector3d::Zero(); }
 };
 
-// The bounds the camera frames: every polyline, marker and surface vertex, and the 0.5 % .. 99.5 % range of the
+// The bounds the camera frames: every polyline, marker, surface and band vertex, and the 0.5 % .. 99.5 % range of the
 // cloud points per axis (a few far, stray returns would otherwise shrink the scene to a dot).
 Bounds sceneBounds(const std::vector<Scene>& scenes, bool for_camera = false) {
   Bounds b;
   std::array<std::vector<double>, 3> coords;
   for (const Scene& s : scenes) {
-    const bool path_only =
-        for_camera && s.frame_path_only && !(s.polylines.empty() && s.markers.empty() && s.surfaces.empty());
+    const bool path_only = for_camera && s.frame_path_only &&
+                           !(s.polylines.empty() && s.markers.empty() && s.surfaces.empty() && s.bands.empty());
     for (const CloudLayer& l : s.clouds) {
       if (path_only) break;
       const std::size_t stride = std::max<std::size_t>(1, l.cloud.size() / 200'000);
@@ -111,6 +112,9 @@ Bounds sceneBounds(const std::vector<Scene>& scenes, bool for_camera = false) {
       for (const auto& p : l.points) b.add(p);
     for (const SurfaceLayer& l : s.surfaces)
       for (const auto& p : l.vertices) b.add(p);
+    for (const BandLayer& l : s.bands)
+      for (const auto* side : {&l.left, &l.right})
+        for (const auto& p : *side) b.add(p);
   }
   if (!coords[0].empty()) {
     Eigen::Vector3d lo, hi;
@@ -252,6 +256,36 @@ Ptr<vtkLookupTable> rampTable(double lo, double hi, bool grey_ramp) {
   return table;
 }
 
+// A surface's colours: the ramp over its range (spaced by log10 of the value for a log layer), NaN in its
+// nan_color.
+Ptr<vtkLookupTable> surfaceTable(const SurfaceLayer& layer) {
+  auto table = rampTable(layer.value_min, layer.value_max, false);
+  if (layer.log_scale && layer.value_min > 0.0) table->SetScaleToLog10();
+  table->SetNanColor(layer.nan_color.r / 255.0, layer.nan_color.g / 255.0, layer.nan_color.b / 255.0, 1.0);
+  return table;
+}
+
+// A band as a strip of triangles between its left and right edges, shifted.
+Ptr<vtkPolyData> bandPolyData(const BandLayer& layer, const Eigen::Vector3d& shift) {
+  auto points = Ptr<vtkPoints>::New();
+  auto polys = Ptr<vtkCellArray>::New();
+  const std::size_t n = std::min(layer.left.size(), layer.right.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d l = layer.left[i] - shift, r = layer.right[i] - shift;
+    points->InsertNextPoint(l.data());
+    points->InsertNextPoint(r.data());
+    if (i == 0) continue;
+    const auto a = static_cast<vtkIdType>(2 * i - 2);  // the previous left, right; then this left, right
+    const vtkIdType first[3] = {a, a + 1, a + 3}, second[3] = {a, a + 3, a + 2};
+    polys->InsertNextCell(3, first);
+    polys->InsertNextCell(3, second);
+  }
+  auto poly = Ptr<vtkPolyData>::New();
+  poly->SetPoints(points);
+  poly->SetPolys(polys);
+  return poly;
+}
+
 Ptr<vtkPolyData> surfacePolyData(const SurfaceLayer& layer, const Eigen::Vector3d& shift) {
   auto points = Ptr<vtkPoints>::New();
   points->SetNumberOfPoints(static_cast<vtkIdType>(layer.vertices.size()));
@@ -324,6 +358,19 @@ Ptr<vtkActor> surfaceActor(Ptr<vtkPolyData> poly, Ptr<vtkLookupTable> table, dou
   actor->GetProperty()->SetOpacity(opacity);
   actor->GetProperty()->SetAmbient(0.35);
   actor->GetProperty()->SetDiffuse(0.75);
+  return actor;
+}
+
+// A band's actor: flat (unlit), in one colour, translucent.
+Ptr<vtkActor> bandActor(Ptr<vtkPolyData> poly, const Rgb& color, double opacity) {
+  auto mapper = Ptr<vtkPolyDataMapper>::New();
+  mapper->SetInputData(poly);
+  mapper->ScalarVisibilityOff();
+  auto actor = Ptr<vtkActor>::New();
+  actor->SetMapper(mapper);
+  setColor(actor->GetProperty(), color);
+  actor->GetProperty()->SetOpacity(opacity);
+  actor->GetProperty()->LightingOff();
   return actor;
 }
 
@@ -828,6 +875,7 @@ void SceneView::startBuild(bool keep_camera) {
       for (const auto& l : scene.polylines) d.visible[l.name] = true;
       for (const auto& l : scene.markers) d.visible[l.name] = true;
       for (const auto& l : scene.surfaces) d.visible[l.name] = true;
+      for (const auto& l : scene.bands) d.visible[l.name] = true;
     }
   }
   auto job = std::make_shared<BuildJob>();
@@ -1011,12 +1059,15 @@ void SceneView::showBuilt(BuiltScenes built_scenes, bool keep_camera, std::uint6
       }
     }
     for (const SurfaceLayer& layer : scene.surfaces) {
-      const auto table = rampTable(layer.value_min, layer.value_max, false);
+      const auto table = surfaceTable(layer);
       auto actor =
           surfaceActor(surfacePolyData(layer, d.shift), table, layer.value_min, layer.value_max, layer.opacity);
       renderer->AddActor(actor);
       d.layers[layer.name].parts.push_back(Impl::Part::whole(v, actor));
       if (!layer.legend.empty()) legend_entries.emplace_back(layer.legend, palette::ramp(0.5));
+      if (!layer.nan_legend.empty() &&
+          std::any_of(layer.values.begin(), layer.values.end(), [](double x) { return std::isnan(x); }))
+        legend_entries.emplace_back(layer.nan_legend, layer.nan_color);
       if (scene.show_color_bar) {
         bar = Ptr<vtkScalarBarActor>::New();
         bar->SetLookupTable(table);
@@ -1028,6 +1079,12 @@ void SceneView::showBuilt(BuiltScenes built_scenes, bool keep_camera, std::uint6
       renderer->AddActor(actor);
       d.layers[name].parts.push_back(Impl::Part::whole(v, actor));
     };
+    for (const BandLayer& layer : scene.bands) {
+      auto actor = bandActor(bandPolyData(layer, d.shift), layer.color, layer.opacity);
+      renderer->AddActor(actor);
+      d.layers[layer.name].parts.push_back(Impl::Part::whole(v, actor));
+      if (!layer.legend.empty()) legend_entries.emplace_back(layer.legend, layer.color);
+    }
     for (const PolylineLayer& layer : scene.polylines) {
       add_lines(layer.name, polylinePolyData(layer.points, layer.dashed, d.shift), layer.color, layer.radius_m);
       if (!layer.legend.empty()) legend_entries.emplace_back(layer.legend, layer.color);
