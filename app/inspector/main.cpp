@@ -1,6 +1,6 @@
 // tilam-inspector: the TILAM desktop application.
 //   tilam-inspector [PATH]                                         opens the window (on PATH if given)
-//   tilam-inspector PATH --view V [--scan N] [--method M] --screenshot OUT.png [--size WxH]
+//   tilam-inspector PATH --view V [--scan N] [--method M] [--terrain-color C] --screenshot OUT.png [--size WxH]
 //                                                                  renders one view to PNG and exits
 //   tilam-inspector --connect HOST:PORT [--token T]                watches a robot live (tilam-robot)
 #include <cstdlib>
@@ -43,7 +43,8 @@ int fail(const std::string& message) {
 }
 
 struct Options {
-  std::string path, view = "map", method = "tilam", terrain = "surface", color, camera, screenshot, size = "1280x800";
+  std::string path, view = "map", method = "tilam", terrain = "surface", terrain_color = "slope", color, camera,
+                    screenshot, size = "1280x800";
   int scan = -1;
   std::string window_screenshot;
   std::string connect, token;
@@ -146,8 +147,9 @@ int main(int argc, char** argv) {
   Options o;
   cli.add_option("PATH", o.path, "A session directory, or a cloud file (PCD, PLY, KITTI .bin, uos .3d, CSV/XYZ)");
   cli.add_option("--view", o.view,
-                 "View to render: scan, ground (the ground split), terrain (the terrain model coloured by slope), "
-                 "trajectory (every method against the ground-truth markers), merge (ICP before/after), map")
+                 "View to render: scan, ground (the ground split), terrain (the terrain model, --terrain-color), "
+                 "trajectory (every method against the ground-truth markers, TILAM's +-1 sigma band), merge (ICP "
+                 "before/after), map")
       ->capture_default_str();
   cli.add_option("--scan", o.scan, "Scan index for scan, ground, terrain and merge (default: the view's own)");
   cli.add_option("--method", o.method,
@@ -155,6 +157,11 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   cli.add_option("--terrain", o.terrain,
                  "Terrain model of the runs: surface (the fitted grid) or paper (the paper's triangles, eq. 6-9)")
+      ->capture_default_str();
+  cli.add_option("--terrain-color", o.terrain_color,
+                 "Colours of the terrain view's model: slope (deg) or sigma (the predicted along-track 1-sigma of "
+                 "one terrain constraint at the run's heading, docs/method.md Observability; log scale, grey where "
+                 "the terrain tells nothing)")
       ->capture_default_str();
   cli.add_option("--color", o.color, "Point colours: class, height, intensity or scan (default: the view's own)");
   cli.add_option("--camera", o.camera, "Camera preset: 3/4, top, side or follow (default: the view's own)");
@@ -206,6 +213,11 @@ int main(int argc, char** argv) {
   PipelineSettings settings;
   if (Status s = fromString(o.terrain, settings.terrain); !s)
     return (std::cerr << "--terrain: " << s.message() << "\n", 2);
+  if (const std::optional<TerrainColoring> coloring = terrainColoringFromString(o.terrain_color))
+    request.terrain_coloring = *coloring;
+  else
+    return (std::cerr << "--terrain-color: unknown colouring '" << o.terrain_color << "' (expected slope or sigma)\n",
+            2);
   if (!o.color.empty()) {
     request.color = colorModeFromString(o.color);
     if (!request.color || *request.color == ColorMode::Fixed)

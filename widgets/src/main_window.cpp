@@ -59,6 +59,7 @@ using inspector::interactiveMapScene;
 using inspector::kInspectorMethods;
 using inspector::mergeScenes;
 using inspector::Scene;
+using inspector::TerrainColoring;
 using inspector::terrainSnapshotAt;
 using inspector::ViewKind;
 using inspector::ViewRequest;
@@ -224,6 +225,14 @@ void MainWindow::buildDocks() {
   color_box_ = new QComboBox;
   for (ColorMode c : {ColorMode::Class, ColorMode::Height, ColorMode::Intensity, ColorMode::ScanIndex})
     color_box_->addItem(q(toString(c)), static_cast<int>(c));
+  // The Terrain view's surface: slope, or the predicted along-track sigma of one terrain constraint
+  // (docs/method.md §Observability).
+  terrain_box_ = new QComboBox;
+  terrain_box_->setObjectName(QStringLiteral("terrain-coloring"));
+  terrain_box_->addItem(tr("slope"), static_cast<int>(TerrainColoring::Slope));
+  terrain_box_->addItem(tr("σ of a constraint"), static_cast<int>(TerrainColoring::Sigma));
+  terrain_box_->setToolTip(
+      tr("Terrain view: colour the model by slope, or by the predicted along-track 1σ of one terrain constraint"));
   point_size_ = new QDoubleSpinBox;
   point_size_->setRange(1.0, 10.0);
   point_size_->setValue(2.0);
@@ -234,6 +243,8 @@ void MainWindow::buildDocks() {
   bar->addWidget(method_box_);
   bar->addWidget(new QLabel(tr(" Colour ")));
   bar->addWidget(color_box_);
+  bar->addWidget(new QLabel(tr(" Terrain ")));
+  bar->addWidget(terrain_box_);
   bar->addWidget(new QLabel(tr(" Points ")));
   bar->addWidget(point_size_);
   connect(view_box_, QOverload<int>::of(&QComboBox::activated), this,
@@ -243,6 +254,9 @@ void MainWindow::buildDocks() {
   connect(color_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int) {
     view_->setCloudColorMode(currentColorMode());
     if (live_mode_) live_->setView(live_->view(), currentColorMode());
+  });
+  connect(terrain_box_, QOverload<int>::of(&QComboBox::activated), this, [this](int) {
+    if (!live_mode_ && model_.view().view == ViewKind::Terrain) showView(ViewKind::Terrain, model_.view().scan);
   });
   connect(point_size_, QOverload<double>::of(&QDoubleSpinBox::valueChanged), this,
           [this](double v) { view_->setPointSize(static_cast<float>(v)); });
@@ -671,6 +685,10 @@ LocalizationMethod MainWindow::currentMethod() const {
 
 ColorMode MainWindow::currentColorMode() const { return static_cast<ColorMode>(color_box_->currentData().toInt()); }
 
+TerrainColoring MainWindow::currentTerrainColoring() const {
+  return static_cast<TerrainColoring>(terrain_box_->currentData().toInt());
+}
+
 void MainWindow::rebuildTree() {
   tree_->clear();
   if (!model_.document()) return;
@@ -735,6 +753,7 @@ void MainWindow::showView(ViewKind view, int scan) {
   request.view = view;
   request.scan = scan;
   request.method = currentMethod();
+  request.terrain_coloring = currentTerrainColoring();
   view_box_->setCurrentIndex(view_box_->findData(static_cast<int>(view)));
   model_.setShowingInteractiveMap(false);
   // ICP: in the background, like any merge.
@@ -763,6 +782,7 @@ void MainWindow::refreshLayers() {
   for (const Scene& s : view_->scenes()) {
     for (const auto& l : s.clouds) names.push_back(l.name);
     for (const auto& l : s.surfaces) names.push_back(l.name);
+    for (const auto& l : s.bands) names.push_back(l.name);
     for (const auto& l : s.polylines) names.push_back(l.name);
     for (const auto& l : s.markers) names.push_back(l.name);
   }

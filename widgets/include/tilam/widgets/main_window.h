@@ -164,6 +164,7 @@ class MainWindow : public QMainWindow {
   void log(const QString& line);
   LocalizationMethod currentMethod() const;
   inspector::ColorMode currentColorMode() const;
+  inspector::TerrainColoring currentTerrainColoring() const;
 
   inspector::InspectorModel model_;
   SceneView* view_ = nullptr;
@@ -201,6 +202,7 @@ class MainWindow : public QMainWindow {
   QComboBox* view_box_ = nullptr;
   QComboBox* method_box_ = nullptr;
   QComboBox* color_box_ = nullptr;
+  QComboBox* terrain_box_ = nullptr;  // the Terrain view's surface colours (objectName "terrain-coloring")
   QDoubleSpinBox* point_size_ = nullptr;
   QString last_error_;
 };
