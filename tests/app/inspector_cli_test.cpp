@@ -281,6 +281,26 @@ TEST_F(InspectorSession, MergeViewShowsTheScanOverTheMapBeforeAndAfterIcp) {
   }
 }
 
+// --terrain-color sigma reaches the view: the same terrain view by slope and by sigma differs over much of the
+// model (the scene-level oracle and pixel checks are in tests/widgets; this is the option's path through).
+TEST_F(InspectorSession, TerrainColorSigmaRecoloursTheModel) {
+  const fs::path slope = render("terrain", kBandSize);
+  const fs::path sigma = slope.parent_path() / "terrain-sigma.png";
+  const CommandRun r = inspector(quoted(sessionDir()) + " --view terrain --terrain-color sigma " + kBandSize +
+                                 " --screenshot " + quoted(sigma));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const QImage a = readPng(slope), b = readPng(sigma);
+  ASSERT_EQ(a.size(), b.size());
+  int changed = 0;
+  for (int y = kGeometry.top(); y <= kGeometry.bottom(); ++y)
+    for (int x = kGeometry.left(); x <= kGeometry.right(); ++x)
+      changed += channelDistance(a.pixel(x, y), qRed(b.pixel(x, y)), qGreen(b.pixel(x, y)), qBlue(b.pixel(x, y))) > 24;
+  // Minimums: about a third of what was measured on the seed-1 session at 960 x 600 (57,065 pixels changed,
+  // 51,641 of the sigma render shaded viridis).
+  EXPECT_GT(changed, 19000) << slope << " and " << sigma << " look alike";
+  EXPECT_GE(countPixels(b, isShadedViridis, kGeometry), 17000) << sigma << ": the model is not drawn";
+}
+
 TEST_F(InspectorSession, ScanBeyondTheSessionExitsOneNamingTheScan) {
   const fs::path png = scratch("out") / "scan99.png";
   const CommandRun r =
@@ -430,6 +450,15 @@ TEST(InspectorArguments, UnknownViewExitsTwo) {
   const CommandRun r = inspector("some.pcd --view nonsense --screenshot " + quoted(caseDir() / "out.png"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_TRUE(contains(r.err, "nonsense")) << r.err;
+}
+
+TEST(InspectorArguments, UnknownTerrainColorExitsTwoNamingItAndTheChoices) {
+  const CommandRun r =
+      inspector("some.pcd --view terrain --terrain-color height --screenshot " + quoted(caseDir() / "out.png"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(contains(r.err, "--terrain-color")) << r.err;
+  EXPECT_TRUE(contains(r.err, "'height'")) << r.err;
+  EXPECT_TRUE(contains(r.err, "slope or sigma")) << r.err;
 }
 
 TEST(InspectorArguments, ZeroSizeExitsTwo) {

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 #include <QApplication>
+#include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QMessageBox>
 #include <QPlainTextEdit>
@@ -126,6 +127,43 @@ TEST_F(MainWindowTest, OpensASessionAndShowsItsMap) {
   EXPECT_TRUE(window_->document()->isSession());
   ASSERT_EQ(window_->sceneView()->scenes().size(), 1u);
   EXPECT_GT(window_->sceneView()->scenes().front().numPoints(), 10000u);
+  EXPECT_TRUE(dialogs().empty());
+}
+
+// The toolbar's Terrain box colours the terrain view: choosing sigma rebuilds the shown terrain view with the
+// sigma layer, slope again with the slope; on another view it waits for the terrain view.
+TEST_F(MainWindowTest, TerrainColouringBoxSwitchesTheTerrainViewBetweenSlopeAndSigma) {
+  ASSERT_TRUE(openSession());
+  auto* box = window_->findChild<QComboBox*>(QStringLiteral("terrain-coloring"));
+  ASSERT_NE(box, nullptr);
+  ASSERT_EQ(box->count(), 2);
+  const auto waitForView = [&]() -> ::testing::AssertionResult {
+    if (!window_->sceneBuilder()->busy()) return ::testing::AssertionSuccess();
+    QSignalSpy idle(window_->sceneBuilder(), &SceneBuilder::idle);
+    if (!idle.wait(kWaitMs)) return ::testing::AssertionFailure() << "the view was never built";
+    return ::testing::AssertionSuccess();
+  };
+  const auto surfaceTitle = [&]() -> std::string {
+    const auto& scenes = window_->sceneView()->scenes();
+    if (scenes.empty() || scenes.front().surfaces.empty()) return "no surface";
+    return scenes.front().surfaces.front().value_title;
+  };
+  window_->showView(inspector::ViewKind::Terrain, 0);
+  ASSERT_TRUE(waitForView());
+  EXPECT_EQ(surfaceTitle(), "slope (deg)");
+  const int sigma = box->findData(static_cast<int>(inspector::TerrainColoring::Sigma));
+  ASSERT_GE(sigma, 0);
+  box->setCurrentIndex(sigma);
+  emit box->activated(sigma);
+  ASSERT_TRUE(waitForView());
+  EXPECT_EQ(surfaceTitle(), "sigma (m, log)");
+  EXPECT_TRUE(window_->sceneView()->scenes().front().surfaces.front().log_scale);
+  EXPECT_EQ(window_->model().view().terrain_coloring, inspector::TerrainColoring::Sigma);
+  const int slope = box->findData(static_cast<int>(inspector::TerrainColoring::Slope));
+  box->setCurrentIndex(slope);
+  emit box->activated(slope);
+  ASSERT_TRUE(waitForView());
+  EXPECT_EQ(surfaceTitle(), "slope (deg)");
   EXPECT_TRUE(dialogs().empty());
 }
 

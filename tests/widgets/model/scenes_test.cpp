@@ -172,7 +172,7 @@ TEST(ScenesTest, SigmaColouringWithoutAPathIsTheWorstHeadings) {
   const SurfaceLayer& surface = scene.surfaces.front();
   EXPECT_EQ(surface.value_title, "worst sigma (m, log)");
   bool said = false;
-  for (const std::string& note : scene.notes) said = said || note.find("at the worst heading") != std::string::npos;
+  for (const std::string& note : scene.notes) said = said || note.find("(worst heading)") != std::string::npos;
   EXPECT_TRUE(said) << "no caption line says the heading is the worst";
   const ObservabilityMap map = observabilityMap(*snapshot.surface, {}, run.settings.ekf);
   ASSERT_EQ(surface.values.size(), map.size());
