@@ -170,13 +170,14 @@ Scene terrainScene(const TerrainSnapshot& snapshot, const PointCloud& ground_W, 
     for (double v : surface.values)
       if (std::isfinite(v)) finite.push_back(v);
     std::sort(finite.begin(), finite.end());
-    std::string line = "predicted along-track 1-sigma of one terrain constraint (" +
-                       std::string(path.empty() ? "at the worst heading" : "at the path's heading") + "): ";
+    // The legend says what it is; the caption line, short enough for a small view, gives the numbers.
+    std::string line =
+        "1-sigma of one constraint (" + std::string(path.empty() ? "worst heading" : "path's heading") + "): ";
     if (finite.empty()) {
       line += "none anywhere (the terrain tells nothing along track)";
     } else {
       line += formatFixed(finite.front(), 3) + " .. " + formatFixed(finite.back(), 2) + " m, median " +
-              formatFixed(finite[finite.size() / 2], 3) + " m, at " + thousands(finite.size()) + " of " +
+              formatFixed(finite[finite.size() / 2], 3) + " m, " + thousands(finite.size()) + " of " +
               thousands(surface.values.size()) + " vertices";
     }
     scene.notes.push_back(line);
