@@ -29,6 +29,8 @@ shot demo-session --window-screenshot demo-output/window.png --size 1600x1000
 for view in scan ground terrain trajectory map; do
   shot demo-session --view "${view}" --screenshot "demo-output/${view}.png" --size 1280x800
 done
+# The terrain model by the predicted sigma of one terrain constraint (README: How much the terrain tells).
+shot demo-session --view terrain --terrain-color sigma --screenshot demo-output/terrain-sigma.png --size 1280x800
 # The merge of the baseline's second scan: its EKF pose before ICP is visibly off.
 shot demo-session --view merge --method icp-slam --screenshot demo-output/merge.png --size 1280x800
 
