@@ -1,5 +1,6 @@
 #include "tilam/io/results_store.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -301,6 +302,26 @@ std::string formatReportMarkdown(const ProcessReport& r) {
       md += "| (" + formatFixed(e.x(), 2) + ", " + formatFixed(e.y(), 2) + ", " + formatFixed(e.z(), 2) + ") | " +
             (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) : std::string("not within the run")) + " | " + paper_value +
             " | " + formatFixed(c.distance_at_next_scan_m, 4) + " |\n";
+    }
+    md += "\n";
+  }
+  const auto sigma = [](double s) { return std::isfinite(s) ? formatFixed(s, 3) : std::string("∞"); };
+  if (std::any_of(r.observability.intervals.begin(), r.observability.intervals.end(),
+                  [](const IntervalObservability& i) { return i.terrain_scan_index >= 0; })) {
+    md += "## Observability: what the terrain tells of the position along the track\n\n";
+    md +=
+        "Per interval (docs/method.md §Observability): the along-track 1σ the terrain constraints alone would give "
+        "a common offset by the interval's end, the odometry's predicted drift over it, the EKF's along-track σ "
+        "at its end and, with ground truth, the error there along the track.\n\n";
+    md +=
+        "| interval | t (s) | distance (m) | constraints | terrain-only σ (m) | odometry drift σ (m) | EKF σ (m) | "
+        "error (m) |\n|---|---|---|---|---|---|---|---|\n";
+    for (const IntervalObservability& i : r.observability.intervals) {
+      md += "| " + std::to_string(i.interval) + " | " + formatFixed(i.t0_s, 1) + "–" + formatFixed(i.t1_s, 1) + " | " +
+            formatFixed(i.distance_m, 2) + " | " + std::to_string(i.constraints) + " | " +
+            (i.terrain_scan_index >= 0 ? sigma(i.terrain_along_sigma_m) : std::string("no model")) + " | " +
+            formatFixed(i.odometry_drift_sigma_m, 3) + " | " + formatFixed(i.ekf_along_sigma_m, 3) + " | " +
+            (i.along_error_m ? formatFixed(*i.along_error_m, 3) : std::string()) + " |\n";
     }
     md += "\n";
   }

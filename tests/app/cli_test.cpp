@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command_run.h"
+#include "tilam/core/format.h"
 #include "tilam/core/ground/ground_filter.h"
 #include "tilam/io/cloud_readers.h"
 #include "tilam/io/terrain_store.h"
@@ -516,6 +517,20 @@ TEST_F(SimulatedSession, ProcessWritesTrajectoryMapTerrainModelsAndReport) {
   EXPECT_EQ(report["table1_marker_errors"]["scored"], 12);
   EXPECT_TRUE(report["table3_convergence"].empty());
   EXPECT_NE(slurp(results / "report.md").find("Table 1"), std::string::npos);
+  // report.md's observability table: a row per interval, its numbers report.json's.
+  const std::string md = slurp(results / "report.md");
+  ASSERT_NE(md.find("## Observability"), std::string::npos) << md;
+  ASSERT_GE(report["observability"]["intervals"].size(), 2U);  // from the scans at 0 and 6 m at least
+  for (const nlohmann::json& i : report["observability"]["intervals"]) {
+    const std::string row =
+        "| " + std::to_string(i["interval"].get<int>()) + " | " + tilam::formatFixed(i["t0_s"].get<double>(), 1) + "–" +
+        tilam::formatFixed(i["t1_s"].get<double>(), 1) + " | " + tilam::formatFixed(i["distance_m"].get<double>(), 2) +
+        " | " + std::to_string(i["constraints"].get<int>()) + " | " +
+        (i["terrain_along_sigma_m"].is_null() ? std::string("∞")
+                                              : tilam::formatFixed(i["terrain_along_sigma_m"].get<double>(), 3)) +
+        " | " + tilam::formatFixed(i["odometry_drift_sigma_m"].get<double>(), 3) + " | ";
+    EXPECT_NE(md.find(row), std::string::npos) << row << "\n" << md;
+  }
   // One TUM line per IMU sample, on the session clock.
   const std::string tum = slurp(results / "trajectory.tum");
   const auto lines = std::count(tum.begin(), tum.end(), '\n');
