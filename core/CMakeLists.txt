@@ -6,6 +6,7 @@ tilam_library(core SOURCES
   src/ground/ground_split.cpp
   src/ground/map_ground.cpp
   src/localization/ekf.cpp
+  src/localization/initial_search.cpp
   src/localization/smoother.cpp
   src/pipeline/evaluation.cpp
   src/pipeline/map_builder.cpp

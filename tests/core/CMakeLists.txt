@@ -10,7 +10,7 @@ tilam_add_test(ground_tests
   LABELS core)
 
 tilam_add_test(localization_tests
-  SOURCES ekf_test.cpp evaluation_test.cpp smoother_test.cpp
+  SOURCES ekf_test.cpp evaluation_test.cpp initial_search_test.cpp smoother_test.cpp
   LIBS tilam::core
   LABELS core)
 

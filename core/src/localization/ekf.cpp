@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include <Eigen/Cholesky>
+
 namespace tilam {
 namespace {
 
@@ -231,6 +233,17 @@ TerrainUpdateOutcome PoseEkf::updateTerrain(const TerrainModel& model) {
   update(y, c->jacobian, c->noise);
   last_terrain_xy_ = xy;
   return TerrainUpdateOutcome::Applied;
+}
+
+void PoseEkf::resetPosition(const Eigen::Vector3d& position_W, const Eigen::Matrix3d& covariance) {
+  const Eigen::Matrix3d C = 0.5 * (covariance + covariance.transpose());
+  if (!position_W.allFinite() || !C.allFinite() || Eigen::LLT<Eigen::Matrix3d>(C).info() != Eigen::Success)
+    throw std::invalid_argument("PoseEkf::resetPosition: non-finite position or covariance not positive definite");
+  s_.head<3>() = position_W;
+  P_.topRows<3>().setZero();
+  P_.leftCols<3>().setZero();
+  P_.topLeftCorner<3, 3>() = C;
+  last_terrain_xy_.reset();
 }
 
 double PoseEkf::updatePose(const Eigen::Isometry3d& T_W_B, const Matrix6d& covariance) {

@@ -150,6 +150,12 @@ class PoseEkf {
   /// The settings' ICP floors are added to its diagonal. Returns the squared Mahalanobis distance.
   double updatePose(const Eigen::Isometry3d& T_W_B, const Matrix6d& covariance);
 
+  /// Replaces the position states by `position_W` with covariance `covariance` (3 x 3, symmetric positive
+  /// definite; else std::invalid_argument) and sets their cross-covariances with the other states to zero: a
+  /// position known from outside the filter's model, independent of what the filter knows (the initial-position
+  /// search, initial_search.h). Restarts the terrain spacing: the position has jumped.
+  void resetPosition(const Eigen::Vector3d& position_W, const Eigen::Matrix3d& covariance);
+
   /// Restarts the spacing of terrain constraints (after a new terrain model is installed).
   void resetTerrainSpacing() noexcept { last_terrain_xy_.reset(); }
 
