@@ -1,5 +1,9 @@
 #include "cli/pipeline_options.h"
 
+#include <cmath>
+
+#include "tilam/core/format.h"
+
 namespace tilam::cli {
 
 Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method) {
@@ -13,6 +17,14 @@ Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::s
     if (o.init_error.size() != 3) return Error("--init-error needs X,Y,Z (metres)");
     s.initial_position_error_m = Eigen::Vector3d(o.init_error[0], o.init_error[1], o.init_error[2]);
   }
+  if (!(std::isfinite(o.init_search) && o.init_search >= 0.0 && o.init_search <= InitialSearchSettings::kMaxRadiusM))
+    return Error("--init-search: the search radius must be a number of metres in [0, " +
+                 formatCompact(InitialSearchSettings::kMaxRadiusM) + "] (0: off), is " + std::to_string(o.init_search));
+  s.init_search.radius_m = o.init_search;
+  if (!(std::isfinite(o.init_search_window) && o.init_search_window > 0.0 && o.init_search_window <= 100.0))
+    return Error("--init-search-window: the travel the search uses must be a number of metres in (0, 100], is " +
+                 std::to_string(o.init_search_window));
+  s.init_search.window_m = o.init_search_window;
   if (o.threads) s.registration.num_threads = *o.threads;
   if (Status st = s.validate(); !st) return st.error();
   return s;
@@ -36,6 +48,15 @@ void addPipelineOptions(CLI::App* cmd, PipelineOptions& o) {
   cmd->add_option("--init-error", o.init_error, "Add X,Y,Z metres to the EKF's initial position (Table 3)")
       ->delimiter(',')
       ->expected(3);
+  cmd->add_option("--init-search", o.init_search,
+                  "Search the first metres of the first interval's dead-reckoned path against the first scan's\n"
+                  "terrain model for the initial horizontal position within R metres (TILAM; 0: off). Accepted only\n"
+                  "on one clear likelihood peak; it declines on flat or ambiguous terrain (the run gets -search-R)")
+      ->capture_default_str();
+  cmd->add_option("--init-search-window", o.init_search_window,
+                  "Travel of the first interval the initial search uses, metres (it ends at the next used scan\n"
+                  "at the latest)")
+      ->capture_default_str();
   cmd->add_option("--threads", o.threads, "Threads of the registration (0: all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--convergence-errors", o.convergence_errors,
                   "Initial errors per axis for Table 3, metres (TILAM runs)")

@@ -19,6 +19,8 @@ struct PipelineOptions {
   bool estimate_scale = false;
   bool smooth = false;
   std::vector<double> init_error;  // X Y Z metres
+  double init_search = 0.0;        // radius, metres; 0: off
+  double init_search_window = InitialSearchSettings{}.window_m;
   std::optional<int> threads;
   std::vector<double> convergence_errors = {0.1, 0.2, 0.3, 0.4};
   double convergence_threshold_m = 0.02;
@@ -28,7 +30,7 @@ struct PipelineOptions {
 /// The settings of one run of `method` ("tilam", "icp-slam", "odometry") under `o`; the Error names the option.
 Result<PipelineSettings> pipelineSettings(const PipelineOptions& o, const std::string& method);
 
-/// Registers --terrain, --no-terrain-update, --estimate-scale, --smooth, --init-error, --threads and the
+/// Registers --terrain, --no-terrain-update, --estimate-scale, --smooth, --init-error, --init-search, --threads and the
 /// convergence options on `cmd`.
 void addPipelineOptions(CLI::App* cmd, PipelineOptions& o);
 

@@ -90,6 +90,19 @@ std::string summaryLine(const ProcessReport& r) {
   return line;
 }
 
+// The initial-position search's outcome in one line.
+std::string searchLine(const InitialSearchRecord& rec) {
+  const InitialSearchResult& q = rec.search;
+  std::string line = "initial search: " + q.reason;
+  if (q.status == InitialSearchStatus::NoTerrain) return line;
+  line += "; " + std::to_string(q.places) + " places over " + formatFixed(rec.window_m, 2) + " m, " +
+          std::to_string(q.hypotheses) + " hypotheses, " + formatFixed(q.search_s * 1000.0, 1) + " ms";
+  if (q.accepted())
+    line += "; EKF moved by " + formatFixed((rec.position_after_W - rec.position_before_W).head<2>().norm(), 3) +
+            " m at t = " + formatFixed(rec.t_s, 1) + " s";
+  return line;
+}
+
 int runProcess(const ProcessOptions& o) {
   Result<PipelineSettings> settings = pipelineSettings(o.pipeline, o.method);
   if (!settings) return fail(settings.message());
@@ -105,11 +118,20 @@ int runProcess(const ProcessOptions& o) {
     std::cout << formatReportJson(run->report);
   } else {
     std::cout << summaryLine(run->report) << "\n";
-    for (const ConvergenceRow& c : run->report.convergence)
+    if (run->report.initial_search) std::cout << "  " << searchLine(*run->report.initial_search) << "\n";
+    for (const ConvergenceRow& c : run->report.convergence) {
       std::cout << "  initial error " << formatFixed(c.initial_error_m.x(), 2) << " m per axis: "
                 << (c.period_s >= 0.0 ? "converges in " + formatFixed(c.period_s, 1) + " s"
                                       : std::string("does not converge"))
-                << "\n";
+                << ", " << formatFixed(c.distance_at_next_scan_m, 3) << " m off at the next scan";
+      if (c.initial_search) {
+        std::cout << "; search " << toString(c.initial_search->search.status);
+        if (std::isfinite(c.search_error_after_m))
+          std::cout << ", horizontal error " << formatFixed(c.search_error_before_m, 3) << " -> "
+                    << formatFixed(c.search_error_after_m, 3) << " m";
+      }
+      std::cout << "\n";
+    }
     std::cout << "results: " << run->results_dir << "\n";
   }
   return kExitOk;

@@ -181,7 +181,9 @@ std::string formatReportJson(const ProcessReport& r) {
                    {"ground_pseudo_line_bin_deg", s.ground.pseudo_line_bin_deg},
                    {"ground_use_scan_lines", s.ground.use_scan_lines},
                    {"estimate_odometry_scale", s.ekf.estimate_odometry_scale},
-                   {"smooth", s.smooth}};
+                   {"smooth", s.smooth},
+                   {"init_search_radius_m", s.init_search.radius_m},
+                   {"init_search_window_m", s.init_search.window_m}};
   j["scans"] = {{"in_session", r.num_scans}, {"used", r.num_scans_used}};
   j["icp_matches"] = r.num_icp_matches;
   j["icp_accepted"] = r.num_icp_accepted;
@@ -220,6 +222,18 @@ std::string formatReportJson(const ProcessReport& r) {
                     {"motion_start_s", c.start_s},
                     {"distance_at_next_scan_m", c.distance_at_next_scan_m},
                     {"marker_error_mean_m", c.marker_error_mean_m}});
+  for (std::size_t k = 0; k < r.convergence.size(); ++k) {
+    const ConvergenceRow& c = r.convergence[k];
+    if (!c.initial_search) continue;
+    const InitialSearchResult& q = c.initial_search->search;
+    conv[k]["initial_search"] = {{"status", toString(q.status)},
+                                 {"reason", q.reason},
+                                 {"offset_m", json::array({q.offset_m.x(), q.offset_m.y()})},
+                                 {"sigma_m", finiteOrNull(q.sigma_m)},
+                                 {"search_s", q.search_s},
+                                 {"error_before_m", finiteOrNull(c.search_error_before_m)},
+                                 {"error_after_m", finiteOrNull(c.search_error_after_m)}};
+  }
   j["table3_convergence"] = conv;
   json scans = json::array();
   for (const ScanOutcome& s : r.scans) scans.push_back(scanJson(s));
@@ -241,6 +255,30 @@ std::string formatReportJson(const ProcessReport& r) {
     terrain.push_back({{"scan", t.scan_index}, {"kind", t.kind}, {"build_s", t.build_s}});
   j["terrain_models"] = terrain;
   j["observability"] = observabilityJson(r.observability, s.ekf);
+  if (r.initial_search) {
+    const InitialSearchRecord& rec = *r.initial_search;
+    const InitialSearchResult& q = rec.search;
+    const bool finite_cov = q.covariance_m2.allFinite();
+    j["initial_search"] = {{"status", toString(q.status)},
+                           {"accepted", q.accepted()},
+                           {"reason", q.reason},
+                           {"offset_m", json::array({q.offset_m.x(), q.offset_m.y()})},
+                           {"covariance_m2", finite_cov ? json::array({q.covariance_m2(0, 0), q.covariance_m2(0, 1),
+                                                                       q.covariance_m2(1, 1)})
+                                                        : json(nullptr)},
+                           {"sigma_m", finiteOrNull(q.sigma_m)},
+                           {"log_likelihood_margin", finiteOrNull(q.log_likelihood_margin)},
+                           {"exclusion_m", finiteOrNull(q.exclusion_m)},
+                           {"peaks", q.peaks},
+                           {"places", q.places},
+                           {"hypotheses", q.hypotheses},
+                           {"hypotheses_covered", q.covered},
+                           {"search_s", q.search_s},
+                           {"t_s", rec.t_s},
+                           {"window_m", rec.window_m},
+                           {"position_before_W", vectorJson(rec.position_before_W)},
+                           {"position_after_W", vectorJson(rec.position_after_W)}};
+  }
   return j.dump(2) + "\n";
 }
 
@@ -418,6 +456,11 @@ Status readSettings(const ObjectReader& top, PipelineSettings& s) {
   if (o->member("estimate_odometry_scale"))
     TILAM_RETURN_IF_ERROR(o->boolean("estimate_odometry_scale", s.ekf.estimate_odometry_scale));
   if (o->member("smooth")) TILAM_RETURN_IF_ERROR(o->boolean("smooth", s.smooth));
+  // ... nor the initial-position search.
+  if (o->member("init_search_radius_m"))
+    TILAM_RETURN_IF_ERROR(o->number("init_search_radius_m", s.init_search.radius_m));
+  if (o->member("init_search_window_m"))
+    TILAM_RETURN_IF_ERROR(o->number("init_search_window_m", s.init_search.window_m));
   TILAM_RETURN_IF_ERROR(o->number("tilam_spacing_m", s.tilam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->number("icp_slam_spacing_m", s.icp_slam_spacing_m));
   TILAM_RETURN_IF_ERROR(o->numbers("initial_position_error_m", 3, s.initial_position_error_m.data()));
@@ -523,6 +566,8 @@ Result<JsonDocument> readReportDocument(const fs::path& path) {
 }
 
 // report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
+Status readInitialSearch(const JsonDocument& doc, const ObjectReader& o, InitialSearchRecord& rec);
+
 Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map_points,
                   std::vector<TerrainModelRecord>& terrain) {
   auto parsed = readReportDocument(path);
@@ -570,6 +615,14 @@ Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map
     TILAM_RETURN_IF_ERROR(o.number("build_s", t.build_s));
     terrain.push_back(std::move(t));
   }
+  // Runs without the initial-position search (and reports written before it) have no section.
+  if (top.member("initial_search")) {
+    auto section = top.object("initial_search");
+    if (!section) return section.error();
+    InitialSearchRecord rec;
+    TILAM_RETURN_IF_ERROR(readInitialSearch(doc, *section, rec));
+    result.initial_search = rec;
+  }
   return Status::ok();
 }
 
@@ -582,6 +635,48 @@ Status sigmaOrInfinity(const JsonDocument& doc, const ObjectReader& o, const cha
     return Status::ok();
   }
   return doc.number(**v, o.childPath(key), out);
+}
+
+// report.json's "initial_search" section (written when the search ran).
+Status readInitialSearch(const JsonDocument& doc, const ObjectReader& o, InitialSearchRecord& rec) {
+  InitialSearchResult& q = rec.search;
+  std::string status;
+  TILAM_RETURN_IF_ERROR(o.string("status", status));
+  bool known = false;
+  for (InitialSearchStatus k :
+       {InitialSearchStatus::Accepted, InitialSearchStatus::Uninformative, InitialSearchStatus::Ambiguous,
+        InitialSearchStatus::OnEdge, InitialSearchStatus::NotCovered, InitialSearchStatus::TooFewPlaces,
+        InitialSearchStatus::NoTerrain, InitialSearchStatus::NotNeeded}) {
+    if (status == toString(k)) {
+      q.status = k;
+      known = true;
+    }
+  }
+  if (!known) return Error(o.at() + o.childPath("status") + ": unknown search status '" + status + "'");
+  TILAM_RETURN_IF_ERROR(o.string("reason", q.reason));
+  TILAM_RETURN_IF_ERROR(o.numbers("offset_m", 2, q.offset_m.data()));
+  auto cov = o.member("covariance_m2");
+  if (!cov) return cov.error();
+  if ((*cov)->is_null()) {
+    q.covariance_m2 = Eigen::Matrix2d::Constant(std::numeric_limits<double>::infinity());
+  } else {
+    double c[3];
+    TILAM_RETURN_IF_ERROR(o.numbers("covariance_m2", 3, c));
+    q.covariance_m2 << c[0], c[1], c[1], c[2];
+  }
+  TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "sigma_m", q.sigma_m));
+  TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "log_likelihood_margin", q.log_likelihood_margin));
+  TILAM_RETURN_IF_ERROR(sigmaOrInfinity(doc, o, "exclusion_m", q.exclusion_m));
+  TILAM_RETURN_IF_ERROR(o.integer("peaks", q.peaks));
+  TILAM_RETURN_IF_ERROR(readSize(o, "places", q.places));
+  TILAM_RETURN_IF_ERROR(readSize(o, "hypotheses", q.hypotheses));
+  TILAM_RETURN_IF_ERROR(readSize(o, "hypotheses_covered", q.covered));
+  TILAM_RETURN_IF_ERROR(o.number("search_s", q.search_s));
+  TILAM_RETURN_IF_ERROR(o.number("t_s", rec.t_s));
+  TILAM_RETURN_IF_ERROR(o.number("window_m", rec.window_m));
+  TILAM_RETURN_IF_ERROR(o.numbers("position_before_W", 3, rec.position_before_W.data()));
+  TILAM_RETURN_IF_ERROR(o.numbers("position_after_W", 3, rec.position_after_W.data()));
+  return Status::ok();
 }
 
 }  // namespace

@@ -114,6 +114,8 @@ const char* toString(InitialSearchStatus status) {
       return "too-few-places";
     case InitialSearchStatus::NoTerrain:
       return "no-terrain";
+    case InitialSearchStatus::NotNeeded:
+      return "not-needed";
   }
   return "?";
 }
@@ -126,11 +128,14 @@ std::optional<double> initialSearchLogLikelihood(const std::vector<InitialSearch
 
 Result<InitialSearchResult> searchInitialOffset(const std::vector<InitialSearchPlace>& places,
                                                 const TerrainModel& model, const EkfSettings& ekf,
-                                                const InitialSearchSettings& settings) {
+                                                const InitialSearchSettings& settings, double prior_sigma_m) {
   const auto start = std::chrono::steady_clock::now();
   if (Status s = settings.validate(); !s) return s.error().withContext("initial search");
   if (!settings.enabled()) return Error("initial search: radius_m is 0 (the search is off)");
   if (Status s = ekf.validate(); !s) return s.error().withContext("initial search: ekf");
+  if (!(prior_sigma_m > 0.0))
+    return Error("initial search: the prior sigma must be > 0 (infinite: unknown), is " +
+                 std::to_string(prior_sigma_m));
   for (std::size_t k = 0; k < places.size(); ++k) {
     const InitialSearchPlace& p = places[k];
     if (!p.position_W.allFinite() || !std::isfinite(p.yaw_rad) || !std::isfinite(p.pitch_rad) ||
@@ -271,6 +276,11 @@ Result<InitialSearchResult> searchInitialOffset(const std::vector<InitialSearchP
   }
   std::ostringstream s;
   s.precision(3);
+  if (!(r.sigma_m < prior_sigma_m)) {
+    s << "not needed: a clear peak at (" << d.x() << ", " << d.y() << ") m, but its 1 sigma " << r.sigma_m
+      << " m is not below the initial position's " << prior_sigma_m << " m";
+    return finish(InitialSearchStatus::NotNeeded, s.str());
+  }
   s << "accepted: offset (" << d.x() << ", " << d.y() << ") m, 1 sigma " << r.sigma_m << " m, log-likelihood margin "
     << r.log_likelihood_margin;
   return finish(InitialSearchStatus::Accepted, s.str());

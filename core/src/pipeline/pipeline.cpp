@@ -16,6 +16,9 @@
 #include "map_util.h"
 #include "tilam/core/registration/voxel_grid.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
 namespace tilam {
 namespace {
 
@@ -106,6 +109,7 @@ Status PipelineSettings::validate() const {
   if (Status s = surface.validate(); !s) return s.error().withContext("surface terrain");
   if (Status s = paper.validate(); !s) return s.error().withContext("paper terrain");
   if (Status s = ekf.validate(); !s) return s.error().withContext("ekf");
+  if (Status s = init_search.validate(); !s) return s.error().withContext("init_search");
   if (Status s = registration.validate(); !s) return s.error().withContext("registration");
   return Status::ok();
 }
@@ -184,6 +188,20 @@ struct OnlinePipeline::Impl {
   const TerrainModel* terrain = nullptr;
   double distance_since_scan_m = 0.0;
   bool any_scan_used = false;
+  /// The initial-position search's window (settings.init_search): a dead-reckoning copy of the filter (encoders
+  /// and IMU only, no terrain) from the first terrain model on, and the places where the filter would take its
+  /// terrain constraints, with the attitude there.
+  struct SearchWindow {
+    PoseEkf shadow;
+    std::shared_ptr<const TerrainModel> model;
+    double cell_m = 0.0;  // the model's cell (surface), the grid's upper bound
+    Eigen::Matrix2d start_xy_covariance = Eigen::Matrix2d::Zero();
+    std::vector<InitialSearchPlace> places;
+    std::optional<Eigen::Vector2d> last_place_xy;
+    double travel_m = 0.0;
+  };
+  std::optional<SearchWindow> search_window;
+  Eigen::Matrix2d initial_xy_covariance = Eigen::Matrix2d::Zero();  // the search's prior (P0)
   PointCloud latest_scan_W;
 
   PipelineResult result;
@@ -278,6 +296,8 @@ struct OnlinePipeline::Impl {
     }
     const std::string where = "scan " + std::to_string(out.scan_index);
     const bool first_scan = !any_scan_used;
+    // The search's window ends at the next used scan at the latest: ICP then starts from the searched pose.
+    if (search_window) TILAM_RETURN_IF_ERROR(runInitialSearch(last_imu ? last_imu->t_s : record.t_s));
     any_scan_used = true;
     distance_since_scan_m = 0.0;
     // The first scan defines W: it stands at the origin with the EKF's attitude (the IMU averaged over the
@@ -361,10 +381,95 @@ struct OnlinePipeline::Impl {
       result.terrain_models.push_back(std::move(snapshot));
       terrain = &result.terrain_models.back().model();
       ekf->resetTerrainSpacing();
+      if (first_scan && settings.init_search.enabled()) openSearchWindow(result.terrain_models.back());
+    } else if (first_scan && settings.init_search.enabled()) {
+      InitialSearchRecord none;
+      none.search.status = InitialSearchStatus::NoTerrain;
+      none.search.reason = std::string("not run: no terrain model (method ") + toString(method) +
+                           (settings.terrain_update ? "" : ", --no-terrain-update") + ")";
+      none.t_s = record.t_s;
+      none.position_before_W = none.position_after_W = ekf->state().head<3>();
+      result.initial_search = none;
     }
     latest_scan_W = std::move(scan_W);
     newest = ProcessedScan{std::move(pending.scan), result.scans.size(), out.T_W_B_prior, std::move(labels).value()};
     result.scans.push_back(std::move(out));
+    return Status::ok();
+  }
+
+  void openSearchWindow(const TerrainSnapshot& snapshot) {
+    std::shared_ptr<const TerrainModel> model;
+    double cell_m = settings.paper.step_m;
+    if (snapshot.surface) {
+      model = snapshot.surface;
+      cell_m = snapshot.surface->grid().cell_size_m;
+    } else {
+      model = snapshot.paper;
+    }
+    search_window = SearchWindow{*ekf, std::move(model), cell_m, ekf->covariance().topLeftCorner<2, 2>(), {}, {}, 0.0};
+  }
+
+  // One tick of the search's window: the dead-reckoning copy follows the filter's prediction and IMU attitude,
+  // and a place is noted at the first tick and then every terrain_update_spacing_m of travel.
+  void advanceSearchWindow(double v, const Eigen::Vector3d& rate, double dt, const EulerZYX& attitude) {
+    SearchWindow& w = *search_window;
+    w.shadow.predict(v, rate, dt);
+    w.shadow.updateAttitude(attitude);
+    w.travel_m += std::abs(v) * dt;
+    const EkfState& s = w.shadow.state();
+    const Eigen::Vector2d xy = s.head<2>();
+    if (w.last_place_xy && (xy - *w.last_place_xy).norm() < settings.ekf.terrain_update_spacing_m) return;
+    InitialSearchPlace place;
+    place.position_W = s.head<3>();
+    place.yaw_rad = s[kStateYaw];
+    place.pitch_rad = s[kStatePitch];
+    place.roll_rad = s[kStateRoll];
+    place.attitude_covariance = w.shadow.covariance().block<2, 2>(kStatePitch, kStatePitch);
+    w.places.push_back(place);
+    w.last_place_xy = xy;
+  }
+
+  // Ends the window: searches, and when accepted moves the filter to the searched position (the dead-reckoned
+  // end of the window plus the offset) with the search's posterior plus the dead reckoning's drift over the
+  // window, and the height of the model there. Declined, the filter is left exactly as it was.
+  Status runInitialSearch(double t_s) {
+    SearchWindow w = std::move(*search_window);
+    search_window.reset();
+    InitialSearchSettings s = settings.init_search;
+    if (w.cell_m > 0.0) s.grid_m = std::min(s.grid_m, w.cell_m);
+    // The prior: the filter's initial horizontal sigma (the largest axis).
+    const double prior_sigma =
+        std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(initial_xy_covariance).eigenvalues().maxCoeff());
+    Result<InitialSearchResult> found = searchInitialOffset(w.places, *w.model, ekf->settings(), s, prior_sigma);
+    if (!found) return found.error();
+    InitialSearchRecord rec;
+    rec.search = *found;
+    rec.t_s = t_s;
+    rec.window_m = w.travel_m;
+    rec.position_before_W = ekf->state().head<3>();
+    if (found->accepted()) {
+      const Eigen::Vector2d xy = w.shadow.state().head<2>() + found->offset_m;
+      Eigen::Matrix2d drift = w.shadow.covariance().topLeftCorner<2, 2>() - w.start_xy_covariance;
+      drift = 0.5 * (drift + drift.transpose());
+      Eigen::Matrix2d C_xy = found->covariance_m2 + drift;
+      if (Eigen::LLT<Eigen::Matrix2d>(C_xy).info() != Eigen::Success)
+        C_xy = found->covariance_m2 + drift.diagonal().cwiseMax(0.0).asDiagonal().toDenseMatrix();
+      double z = ekf->state()[kStateZ];
+      double var_z = ekf->covariance()(kStateZ, kStateZ);
+      const std::optional<TerrainPrediction> p =
+          w.model->predict(Eigen::Vector3d(xy.x(), xy.y(), z), ekf->state()[kStateYaw]);
+      if (p && p->has_height) {
+        const double floor = ekf->settings().terrain_min_height_sigma_m;
+        z = p->z_m;
+        var_z = p->sigma[3] * p->sigma[3] + floor * floor;
+      }
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      C.topLeftCorner<2, 2>() = C_xy;
+      C(2, 2) = var_z;
+      ekf->resetPosition(Eigen::Vector3d(xy.x(), xy.y(), z), C);
+    }
+    rec.position_after_W = ekf->state().head<3>();
+    result.initial_search = rec;
     return Status::ok();
   }
 
@@ -485,6 +590,7 @@ struct OnlinePipeline::Impl {
     }
     for (int i = 3; i < 6; ++i) P0(i, i) = settings.initial_attitude_sigma_rad * settings.initial_attitude_sigma_rad;
     ekf.emplace(s0, P0, settings.ekf);
+    initial_xy_covariance = P0.topLeftCorner<2, 2>();
     notePrediction();
     interval.t0_s = first.t_s;
   }
@@ -520,6 +626,10 @@ struct OnlinePipeline::Impl {
         case TerrainUpdateOutcome::NotDue:
           break;
       }
+    }
+    if (search_window) {
+      advanceSearchWindow(v, sample.rate_B_rad_s, dt, sample.attitude);
+      if (search_window->travel_m >= settings.init_search.window_m) TILAM_RETURN_IF_ERROR(runInitialSearch(sample.t_s));
     }
     ++interval.steps;
     interval_ekf_s += secondsSince(t0);
@@ -632,6 +742,13 @@ Status OnlinePipeline::finish() {
     m.result.scans.push_back(std::move(out));
   }
   m.scans_waiting.clear();
+  // A search whose window the run did not fill searches with what it has.
+  if (m.search_window) {
+    if (Status s = m.runInitialSearch(m.last_imu->t_s); !s) {
+      m.failed = s.error();
+      return s;
+    }
+  }
   if (m.last_imu) m.closeInterval(m.last_imu->t_s);
   m.smooth();
   m.result.map_W = m.mapCloud();

@@ -18,6 +18,7 @@ std::string runVariantName(const PipelineSettings& s) {
     if (!s.initial_position_error_m.isZero())
       name += "-init-" + formatCompact(s.initial_position_error_m.x()) + "-" +
               formatCompact(s.initial_position_error_m.y()) + "-" + formatCompact(s.initial_position_error_m.z());
+    if (s.init_search.enabled()) name += "-search-" + formatCompact(s.init_search.radius_m);
   }
   // The estimator upgrades apply to every method.
   if (s.ekf.estimate_odometry_scale) name += "-scale";
@@ -40,6 +41,7 @@ ProcessReport makeReport(const Session& session, const PipelineResult& result) {
   if (!session.markers.empty()) r.markers = markerErrors(result.trajectory, session.markers);
   if (session.ground_truth.size() >= 2) r.trajectory_errors = trajectoryErrors(result.trajectory, session.ground_truth);
   r.observability = runObservability(result, session.ground_truth);
+  r.initial_search = result.initial_search;
 
   TimingTable& t = r.timing;
   for (const IntervalOutcome& interval : result.intervals) {
@@ -106,6 +108,15 @@ Result<std::vector<ConvergenceRow>> convergenceStudy(const Session& session, con
     const std::optional<Eigen::Isometry3d> b = interpolatePose(nominal.trajectory, next_scan_s);
     if (a && b) row.distance_at_next_scan_m = (a->translation() - b->translation()).norm();
     if (!session.markers.empty()) row.marker_error_mean_m = markerErrors(run->trajectory, session.markers).d.mean_m;
+    row.initial_search = run->initial_search;
+    if (run->initial_search && session.ground_truth.size() >= 2) {
+      const std::optional<Eigen::Isometry3d> truth = interpolatePose(session.ground_truth, run->initial_search->t_s);
+      if (truth) {
+        const Eigen::Vector2d t = truth->translation().head<2>();
+        row.search_error_before_m = (run->initial_search->position_before_W.head<2>() - t).norm();
+        row.search_error_after_m = (run->initial_search->position_after_W.head<2>() - t).norm();
+      }
+    }
     rows.push_back(row);
   }
   return rows;

@@ -26,7 +26,11 @@
 // §Observability), the best hypothesis is not on the disc's edge (the truth may lie outside), and it beats every
 // hypothesis farther than max(exclusion_cells grid cells, 3 sigma) from it by a log-likelihood ratio of at least
 // min_log_likelihood_ratio (else "ambiguous: N peaks", N counting the separate local maxima within that margin).
-// A declined search changes nothing; the caller applies an accepted one.
+// Last, it must know more than the filter already did: an offset whose 1-sigma is not below the prior 1-sigma of
+// the initial position (the filter's P0, the largest axis) is "not needed" (a start known to the laser's
+// precision gains nothing from a decimetre search). The prior is used for that decision only, not in the
+// likelihood: acceptance must be earned by the terrain, not by a tight prior. A declined search changes nothing;
+// the caller applies an accepted one.
 //
 // The likelihood assumes the places' errors independent: the dead-reckoned path's own drift over the window
 // and the model's errors correlated over its 2 m fits make it sharper than the truth, which is why the margin is
@@ -95,6 +99,7 @@ enum class InitialSearchStatus {
   NotCovered,     ///< no hypothesis keeps every place on the model
   TooFewPlaces,   ///< the window held fewer than min_places places
   NoTerrain,      ///< the run has no terrain model (method or ablation without the constraint)
+  NotNeeded,      ///< a clear peak, but no tighter than the prior of the initial position
 };
 const char* toString(InitialSearchStatus status);  ///< "accepted", "uninformative", ...
 
@@ -123,10 +128,12 @@ std::optional<double> initialSearchLogLikelihood(const std::vector<InitialSearch
                                                  const TerrainModel& model, const Eigen::Vector2d& offset_m,
                                                  const EkfSettings& ekf);
 
-/// The search over the disc of `settings` (settings.radius_m > 0). Errors: invalid settings or EKF settings, a
-/// non-finite place.
+/// The search over the disc of `settings` (settings.radius_m > 0); `prior_sigma_m` is the 1-sigma the initial
+/// position had without it (infinite: unknown). Errors: invalid settings or EKF settings, a non-finite place, a
+/// prior sigma that is not > 0.
 Result<InitialSearchResult> searchInitialOffset(const std::vector<InitialSearchPlace>& places,
                                                 const TerrainModel& model, const EkfSettings& ekf,
-                                                const InitialSearchSettings& settings);
+                                                const InitialSearchSettings& settings,
+                                                double prior_sigma_m = std::numeric_limits<double>::infinity());
 
 }  // namespace tilam

@@ -32,6 +32,7 @@
 
 #include "tilam/core/ground/ground_filter.h"
 #include "tilam/core/localization/ekf.h"
+#include "tilam/core/localization/initial_search.h"
 #include "tilam/core/point_cloud.h"
 #include "tilam/core/progress.h"
 #include "tilam/core/registration/registration.h"
@@ -72,6 +73,11 @@ struct PipelineSettings {
   /// initial sigma per axis is max(initial_position_sigma_m, |error|).
   Eigen::Vector3d initial_position_error_m = Eigen::Vector3d::Zero();
   double initial_position_sigma_m = 0.005;  ///< the start defines W: known to the laser's precision
+  /// The initial-position search (`--init-search R`, localization/initial_search.h; off by default): over the
+  /// first init_search.window_m of the first interval, the dead-reckoned path is matched against the first scan's
+  /// terrain model within init_search.radius_m, and an accepted match resets the EKF's position (TILAM with the
+  /// terrain constraint only; docs/method.md §Initial-position search).
+  InitialSearchSettings init_search;
   double initial_attitude_sigma_rad = 0.01;
   /// Edge of the voxels that deduplicate the global map (each class separately, so labels survive).
   double map_voxel_m = 0.05;
@@ -144,6 +150,16 @@ struct IntervalOutcome {
   double ekf_s = 0.0;  ///< prediction and updates (wall clock)
 };
 
+/// What the initial-position search did in a run (PipelineSettings::init_search enabled).
+struct InitialSearchRecord {
+  InitialSearchResult search;
+  double t_s = 0.0;       ///< the end of its window: the EKF was reset at this tick when accepted
+  double window_m = 0.0;  ///< dead-reckoned travel the window spanned
+  /// The EKF's position just before and after the search (equal unless it was accepted).
+  Eigen::Vector3d position_before_W = Eigen::Vector3d::Zero();
+  Eigen::Vector3d position_after_W = Eigen::Vector3d::Zero();
+};
+
 /// The output of one run.
 struct PipelineResult {
   PipelineSettings settings;             ///< as run (with the session's sensor sigmas when copied)
@@ -160,6 +176,8 @@ struct PipelineResult {
   std::vector<ScanOutcome> scans;
   std::vector<IntervalOutcome> intervals;
   std::vector<TerrainSnapshot> terrain_models;
+  /// Set when settings.init_search is enabled and the run reached its first scan.
+  std::optional<InitialSearchRecord> initial_search;
   double total_s = 0.0;  ///< wall clock of the whole run (everything above)
 };
 

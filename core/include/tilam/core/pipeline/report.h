@@ -2,6 +2,7 @@
 // The report of one pipeline run: the paper's Tables 1-3 and ATE/RPE, computed from a PipelineResult and the
 // session's ground truth. io/report_store.h writes it as report.json and report.md.
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -44,6 +45,12 @@ struct ConvergenceRow {
   double distance_at_next_scan_m = 0.0;
   /// Marker error of the perturbed run, for reference.
   double marker_error_mean_m = 0.0;
+  /// The perturbed run's initial-position search, when the settings have it on.
+  std::optional<InitialSearchRecord> initial_search;
+  /// Horizontal distance of the perturbed run to the ground truth at the end of the search's window, before and
+  /// after the search (NaN without a ground-truth trajectory or a search).
+  double search_error_before_m = std::numeric_limits<double>::quiet_NaN();
+  double search_error_after_m = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One terrain model of a run, as report.json lists it (the model itself is in terrain/NNN.json).
@@ -73,10 +80,13 @@ struct ProcessReport {
   std::vector<TerrainModelRecord> terrain_models;  ///< in the order of PipelineResult::terrain_models
   /// The terrain's observability of position per interval and per constraint place (run_observability.h).
   RunObservability observability;
+  /// What the initial-position search did (`--init-search`), when it ran.
+  std::optional<InitialSearchRecord> initial_search;
 };
 
 /// The results directory name of a run: "tilam", "icp-slam", "odometry", with "-paper-terrain",
-/// "-no-terrain-update" and "-init-X-Y-Z" appended for the TILAM ablations.
+/// "-no-terrain-update", "-init-X-Y-Z" and "-search-R" (the initial-position search) appended for the TILAM
+/// ablations.
 std::string runVariantName(const PipelineSettings& settings);
 
 /// Tables 1 and 2 and the scan list of a finished run.
