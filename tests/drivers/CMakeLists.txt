@@ -37,7 +37,7 @@ tilam_add_test(ground_sim_tests
 
 # The TILAM pipeline and its baselines on simulated sessions (ground truth as the oracle).
 tilam_add_test(pipeline_sim_tests
-  SOURCES pipeline_sim_test.cpp pipeline_online_test.cpp
+  SOURCES pipeline_sim_test.cpp pipeline_online_test.cpp initial_search_sim_test.cpp
   LIBS tilam::drivers
   LABELS drivers)
 
