@@ -562,6 +562,19 @@ TEST_F(SimulatedSession, BaselinesAndAblationsGetTheirOwnResults) {
   const nlohmann::json j = nlohmann::json::parse(init.out);
   EXPECT_EQ(j["variant"], "tilam-paper-terrain-init-0.1-0.1-0.1");
   EXPECT_EQ(j["settings"]["terrain_model"], "paper");
+  EXPECT_FALSE(j.contains("initial_search"));
+  EXPECT_EQ(j["settings"]["init_search_radius_m"], 0.0);
+  // The initial-position search names its run, prints its outcome and records it in report.json.
+  CommandRun search = tilam("process '" + s.string() + "' --init-error 1,1,1 --init-search 2 --no-convergence");
+  ASSERT_EQ(search.exit_code, 0) << search.err;
+  EXPECT_NE(search.out.find("initial search: "), std::string::npos) << search.out;
+  EXPECT_NE(search.out.find(" hypotheses, "), std::string::npos) << search.out;
+  const nlohmann::json sj = nlohmann::json::parse(slurp(s / "results" / "tilam-init-1-1-1-search-2" / "report.json"));
+  EXPECT_EQ(sj["settings"]["init_search_radius_m"], 2.0);
+  ASSERT_TRUE(sj.contains("initial_search"));
+  EXPECT_EQ(sj["initial_search"]["accepted"], sj["initial_search"]["status"] == "accepted");
+  EXPECT_GT(sj["initial_search"]["hypotheses"].get<int>(), 1000);  // pi * 20^2 cells of 0.1 m
+  EXPECT_GE(sj["initial_search"]["search_s"].get<double>(), 0.0);
 }
 
 TEST_F(SimulatedSession, CompareRunsTheMethodsSideBySideWithTableThree) {
@@ -738,6 +751,16 @@ TEST_F(SimulatedSession, ProcessBadInputsExitWithTheInputNamed) {
   EXPECT_EQ(tilam("process '" + dir_.string() + "' --method slam").exit_code, 2);
   EXPECT_EQ(tilam("process '" + dir_.string() + "' --terrain mesh").exit_code, 2);
   EXPECT_EQ(tilam("process '" + dir_.string() + "' --init-error 0.1,0.2").exit_code, 2);
+  // A search radius that is negative, not a number or absurdly large is refused before any work, the option named.
+  for (const char* bad : {"-1", "nan", "inf", "1e9"}) {
+    CommandRun search = tilam("process '" + dir_.string() + "' --no-convergence --init-search " + bad);
+    EXPECT_EQ(search.exit_code, 1) << bad;
+    EXPECT_NE(search.err.find("--init-search: the search radius must be"), std::string::npos) << search.err;
+  }
+  EXPECT_EQ(tilam("process '" + dir_.string() + "' --init-search two").exit_code, 2);
+  CommandRun window = tilam("process '" + dir_.string() + "' --no-convergence --init-search 1 --init-search-window 0");
+  EXPECT_EQ(window.exit_code, 1);
+  EXPECT_NE(window.err.find("--init-search-window"), std::string::npos) << window.err;
   EXPECT_EQ(tilam("process").exit_code, 2);
   // A damaged scan stops the run with the file named; no results directory appears.
   const fs::path damaged = copy("process-damaged");
