@@ -43,8 +43,12 @@ class ResultsStoreSim : public ::testing::Test {
     paper.terrain = TerrainModelKind::Paper;
     PipelineSettings icp;
     icp.method = LocalizationMethod::IcpSlam;
+    PipelineSettings searched;  // with the initial-position search and its record
+    searched.initial_position_error_m = Eigen::Vector3d::Constant(1.0);
+    searched.init_search.radius_m = 2.0;
+    searched.init_search.window_m = 3.0;
     int k = 0;
-    for (const PipelineSettings& s : {surface, paper, icp}) {
+    for (const PipelineSettings& s : {surface, paper, icp, searched}) {
       Written& w = written_[k++];
       w.result = runPipeline(*session_, s).value();
       w.dir = root / runVariantName(s);
@@ -71,11 +75,11 @@ class ResultsStoreSim : public ::testing::Test {
   }
 
   static std::unique_ptr<Session> session_;
-  static Written written_[3];
+  static Written written_[4];
   static fs::path root_;
 };
 std::unique_ptr<Session> ResultsStoreSim::session_;
-ResultsStoreSim::Written ResultsStoreSim::written_[3];
+ResultsStoreSim::Written ResultsStoreSim::written_[4];
 fs::path ResultsStoreSim::root_;
 
 void expectSameSettings(const PipelineSettings& read, const PipelineSettings& written) {
@@ -98,6 +102,8 @@ void expectSameSettings(const PipelineSettings& read, const PipelineSettings& wr
   EXPECT_EQ(read.ground.gradient_run_m, written.ground.gradient_run_m);
   EXPECT_EQ(read.ground.pseudo_line_bin_deg, written.ground.pseudo_line_bin_deg);
   EXPECT_EQ(read.ground.use_scan_lines, written.ground.use_scan_lines);
+  EXPECT_EQ(read.init_search.radius_m, written.init_search.radius_m);
+  EXPECT_EQ(read.init_search.window_m, written.init_search.window_m);
 }
 
 void expectSameScan(const ScanOutcome& r, const ScanOutcome& w) {
@@ -235,7 +241,34 @@ TEST_F(ResultsStoreSim, RunsReadBackFieldByField) {
       }
       expectSamePredictions(a.model(), b.model(), w.result.map_W);
     }
+
+    ASSERT_EQ(r.initial_search.has_value(), w.result.initial_search.has_value());
+    if (w.result.initial_search) {
+      const InitialSearchRecord& a = *r.initial_search;
+      const InitialSearchRecord& b = *w.result.initial_search;
+      EXPECT_EQ(a.search.status, b.search.status);
+      EXPECT_EQ(a.search.reason, b.search.reason);
+      EXPECT_EQ(a.search.offset_m, b.search.offset_m);
+      if (b.search.covariance_m2.allFinite()) {
+        EXPECT_EQ(a.search.covariance_m2, b.search.covariance_m2);
+      } else {
+        EXPECT_FALSE(a.search.covariance_m2.allFinite());
+      }
+      EXPECT_EQ(a.search.sigma_m, b.search.sigma_m);
+      EXPECT_EQ(a.search.log_likelihood_margin, b.search.log_likelihood_margin);
+      EXPECT_EQ(a.search.exclusion_m, b.search.exclusion_m);
+      EXPECT_EQ(a.search.peaks, b.search.peaks);
+      EXPECT_EQ(a.search.places, b.search.places);
+      EXPECT_EQ(a.search.hypotheses, b.search.hypotheses);
+      EXPECT_EQ(a.search.covered, b.search.covered);
+      EXPECT_EQ(a.search.search_s, b.search.search_s);
+      EXPECT_EQ(a.t_s, b.t_s);
+      EXPECT_EQ(a.window_m, b.window_m);
+      EXPECT_EQ(a.position_before_W, b.position_before_W);
+      EXPECT_EQ(a.position_after_W, b.position_after_W);
+    }
   }
+  EXPECT_TRUE(written_[3].result.initial_search.has_value());
   EXPECT_FALSE(written_[0].result.terrain_models.empty());
   EXPECT_FALSE(written_[1].result.terrain_models.empty());
   EXPECT_TRUE(written_[2].result.terrain_models.empty());  // ICP-SLAM fits no terrain
