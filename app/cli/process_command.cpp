@@ -248,8 +248,16 @@ std::string convergenceMarkdown(const std::vector<Row>& rows) {
       md += "\n";
     }
     md += "| " + markdownCell(row.session) + " |";
-    for (const ConvergenceRow& c : convergence)
-      md += " " + (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) + " s" : std::string("no")) + " |";
+    for (const ConvergenceRow& c : convergence) {
+      md += " " + (c.period_s >= 0.0 ? formatFixed(c.period_s, 1) + " s" : std::string("no"));
+      // With --init-search: its outcome and the horizontal error before and after it (at the window's end).
+      if (c.initial_search) {
+        md += "; " + std::string(toString(c.initial_search->search.status));
+        if (std::isfinite(c.search_error_after_m))
+          md += " " + formatFixed(c.search_error_before_m, 2) + " → " + formatFixed(c.search_error_after_m, 2) + " m";
+      }
+      md += " |";
+    }
     md += "\n";
   }
   // The paper's row where the columns are the paper's errors (0.1 to 0.4 m per axis).
