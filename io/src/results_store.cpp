@@ -646,7 +646,7 @@ Status readInitialSearch(const JsonDocument& doc, const ObjectReader& o, Initial
   for (InitialSearchStatus k :
        {InitialSearchStatus::Accepted, InitialSearchStatus::Uninformative, InitialSearchStatus::Ambiguous,
         InitialSearchStatus::OnEdge, InitialSearchStatus::NotCovered, InitialSearchStatus::TooFewPlaces,
-        InitialSearchStatus::NoTerrain, InitialSearchStatus::NotNeeded}) {
+        InitialSearchStatus::NoTerrain, InitialSearchStatus::NotNeeded, InitialSearchStatus::Confirmed}) {
     if (status == toString(k)) {
       q.status = k;
       known = true;

@@ -53,29 +53,63 @@ double horizontalError(const Eigen::Vector3d& position_W, const Session& session
   return (position_W.head<2>() - truth->translation().head<2>()).norm();
 }
 
-TEST(InitialSearchSim, RemovesAOneMetreErrorOnHillyTerrainToItsOwnSigma) {
+double largestSigma(const Eigen::Matrix2d& covariance) {
+  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(covariance).eigenvalues().maxCoeff());
+}
+
+// The filter's x-y covariance recorded at tick t.
+Eigen::Matrix2d filterCovarianceAt(const PipelineResult& r, double t_s) {
+  std::size_t k = 0;
+  while (k < r.trajectory.size() && r.trajectory[k].t_s < t_s) ++k;
+  EXPECT_LT(k, r.trajectory.size());
+  EXPECT_EQ(r.trajectory[k].t_s, t_s);
+  return r.position_covariance_xy_m2[k];
+}
+
+TEST(InitialSearchSim, FindsAOneMetreErrorOnHillyTerrainToItsOwnSigma) {
   // Relief 3 (the hills three times as steep): the terrain where the EKF's constraint is informative
   // (docs/method.md §Observability), an error of 1 m per axis (1.41 m horizontally), a search radius of 2 m.
   const Session session = simulateSession(1, 3.0);
   const PipelineResult r = run(session, withError(1.0, 2.0));
   ASSERT_TRUE(r.initial_search.has_value());
   const InitialSearchRecord& rec = *r.initial_search;
-  ASSERT_TRUE(rec.search.accepted()) << rec.search.reason;
+  std::cout << "search: " << rec.search.reason << "\n";
+  // The peak passed every test; the filter then takes it or, agreeing and as certain, keeps its own.
+  ASSERT_TRUE(rec.search.accepted() || rec.search.status == InitialSearchStatus::Confirmed) << rec.search.reason;
   EXPECT_GE(rec.search.places, 4u);
   EXPECT_GT(rec.window_m, 3.9);  // the 4 m window, reached before the next scan
-  // The filter's sigma after the reset (the search's posterior plus the window's drift), from the run's record.
-  std::size_t k = 0;
-  while (k < r.trajectory.size() && r.trajectory[k].t_s < rec.t_s) ++k;
-  ASSERT_LT(k, r.trajectory.size());
-  ASSERT_EQ(r.trajectory[k].t_s, rec.t_s);
-  const double sigma = std::sqrt(
-      Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(r.position_covariance_xy_m2[k]).eigenvalues().maxCoeff());
+  // Where the search put the robot, against its own sigma (posterior plus the window's drift) and the start.
+  const Eigen::Vector3d searched(rec.searched_position_W.x(), rec.searched_position_W.y(), 0.0);
+  const double searched_error = horizontalError(searched, session, rec.t_s);
+  EXPECT_LT(searched_error, 3.0 * largestSigma(rec.searched_covariance_m2) + 0.02);
+  EXPECT_LT(searched_error, 0.25 * std::sqrt(2.0));  // far below the 1.41 m it started with
+  // The filter after the search, against the sigma it reports then.
   const double after = horizontalError(rec.position_after_W, session, rec.t_s);
-  std::cout << "search: " << rec.search.reason << "; error " << horizontalError(rec.position_before_W, session, rec.t_s)
-            << " -> " << after << " m, filter sigma " << sigma << " m\n";
-  EXPECT_LT(after, 3.0 * sigma + 0.02);
-  EXPECT_LT(after, 0.25 * std::sqrt(2.0));  // far below the 1.41 m it started with
-  // The recorded position is the filter's from that tick on.
+  EXPECT_LT(after, 3.0 * largestSigma(filterCovarianceAt(r, rec.t_s)) + 0.02);
+  EXPECT_LT(after, 0.25 * std::sqrt(2.0));
+}
+
+TEST(InitialSearchSim, ResetsAFilterThatCouldNotRemoveATwoMetreError) {
+  // 2 m per axis (2.83 m horizontally), radius 3.5 m: the filter's own constraints leave it metres off, with a
+  // covariance that still holds the initial error; the search resets it.
+  const Session session = simulateSession(1, 3.0);
+  const PipelineResult r = run(session, withError(2.0, 3.5));
+  ASSERT_TRUE(r.initial_search.has_value());
+  const InitialSearchRecord& rec = *r.initial_search;
+  std::cout << "search: " << rec.search.reason << "\n";
+  ASSERT_TRUE(rec.search.accepted()) << rec.search.reason;
+  const double before = horizontalError(rec.position_before_W, session, rec.t_s);
+  const double after = horizontalError(rec.position_after_W, session, rec.t_s);
+  std::cout << "horizontal error " << before << " -> " << after << " m\n";
+  EXPECT_GT(before, 1.0) << "the filter alone did remove the error: the test no longer tests the reset";
+  EXPECT_TRUE(rec.position_after_W.head<2>().isApprox(rec.searched_position_W, 1e-12));
+  const Eigen::Matrix2d P = filterCovarianceAt(r, rec.t_s);
+  EXPECT_TRUE(P.isApprox(rec.searched_covariance_m2, 1e-12)) << "the reset covariance is the search's";
+  EXPECT_LT(after, 3.0 * largestSigma(P) + 0.02);
+  EXPECT_LT(after, 0.1 * 2.0 * std::sqrt(2.0));
+  // From there on the recorded trajectory is the filter's from the searched position.
+  std::size_t k = 0;
+  while (r.trajectory[k].t_s < rec.t_s) ++k;
   EXPECT_TRUE(r.trajectory[k].T_W_B.translation().isApprox(rec.position_after_W, 1e-12));
 }
 

@@ -116,6 +116,8 @@ const char* toString(InitialSearchStatus status) {
       return "no-terrain";
     case InitialSearchStatus::NotNeeded:
       return "not-needed";
+    case InitialSearchStatus::Confirmed:
+      return "confirmed";
   }
   return "?";
 }

@@ -14,6 +14,7 @@
 
 #include "../settings_check.h"
 #include "map_util.h"
+#include "tilam/core/format.h"
 #include "tilam/core/registration/voxel_grid.h"
 
 #include <Eigen/Cholesky>
@@ -454,6 +455,8 @@ struct OnlinePipeline::Impl {
       Eigen::Matrix2d C_xy = found->covariance_m2 + drift;
       if (Eigen::LLT<Eigen::Matrix2d>(C_xy).info() != Eigen::Success)
         C_xy = found->covariance_m2 + drift.diagonal().cwiseMax(0.0).asDiagonal().toDenseMatrix();
+      rec.searched_position_W = xy;
+      rec.searched_covariance_m2 = C_xy;
       double z = ekf->state()[kStateZ];
       double var_z = ekf->covariance()(kStateZ, kStateZ);
       const std::optional<TerrainPrediction> p =
@@ -463,10 +466,32 @@ struct OnlinePipeline::Impl {
         z = p->z_m;
         var_z = p->sigma[3] * p->sigma[3] + floor * floor;
       }
-      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-      C.topLeftCorner<2, 2>() = C_xy;
-      C(2, 2) = var_z;
-      ekf->resetPosition(Eigen::Vector3d(xy.x(), xy.y(), z), C);
+      // The filter may have found the place itself (its terrain constraints pull towards the nearest match): where
+      // its position agrees with the search's (chi-square of the gap under both covariances, 2 degrees of
+      // freedom, 99.9 %) and it is at least as certain, it keeps its own estimate, which has used the same
+      // measurements and its prior besides. Otherwise the search wins: a filter that is less certain (its
+      // covariance still holds the initial error) or that disagrees while certain (a false lock).
+      constexpr double kAgreementChi2 = 13.82;
+      const Eigen::Vector2d gap = xy - ekf->state().head<2>();
+      const Eigen::Matrix2d P_xy = ekf->covariance().topLeftCorner<2, 2>();
+      const double d2 = gap.dot((C_xy + P_xy).ldlt().solve(gap));
+      const auto largest = [](const Eigen::Matrix2d& m) {
+        return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(m).eigenvalues().maxCoeff());
+      };
+      const double filter_sigma = largest(P_xy), search_sigma = largest(C_xy);
+      if (d2 <= kAgreementChi2 && filter_sigma <= search_sigma) {
+        rec.search.status = InitialSearchStatus::Confirmed;
+        rec.search.reason = "confirmed: " + rec.search.reason + "; the filter agrees (Mahalanobis^2 " +
+                            formatFixed(d2, 2) + ") at 1 sigma " + formatFixed(filter_sigma, 3) +
+                            " <= " + formatFixed(search_sigma, 3) + " m and is kept";
+      } else {
+        Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+        C.topLeftCorner<2, 2>() = C_xy;
+        C(2, 2) = var_z;
+        ekf->resetPosition(Eigen::Vector3d(xy.x(), xy.y(), z), C);
+        rec.search.reason += "; the filter was " + formatFixed(gap.norm(), 3) + " m off (Mahalanobis^2 " +
+                             formatFixed(d2, 1) + ") and is reset";
+      }
     }
     rec.position_after_W = ekf->state().head<3>();
     result.initial_search = rec;

@@ -100,6 +100,9 @@ enum class InitialSearchStatus {
   TooFewPlaces,   ///< the window held fewer than min_places places
   NoTerrain,      ///< the run has no terrain model (method or ablation without the constraint)
   NotNeeded,      ///< a clear peak, but no tighter than the prior of the initial position
+  /// Accepted, and the filter's own position already agrees with it (within the Mahalanobis gate of the two
+  /// covariances): the filter is left as it is (set by the pipeline, which knows the filter).
+  Confirmed,
 };
 const char* toString(InitialSearchStatus status);  ///< "accepted", "uninformative", ...
 

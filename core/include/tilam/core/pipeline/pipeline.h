@@ -155,6 +155,11 @@ struct InitialSearchRecord {
   InitialSearchResult search;
   double t_s = 0.0;       ///< the end of its window: the EKF was reset at this tick when accepted
   double window_m = 0.0;  ///< dead-reckoned travel the window spanned
+  /// Where the search put the robot at that tick (the dead-reckoned end of the window plus the offset), and that
+  /// position's covariance (the offset's posterior plus the window's dead-reckoning drift); set when a peak
+  /// passed the tests (accepted or confirmed).
+  Eigen::Vector2d searched_position_W = Eigen::Vector2d::Zero();
+  Eigen::Matrix2d searched_covariance_m2 = Eigen::Matrix2d::Zero();
   /// The EKF's position just before and after the search (equal unless it was accepted).
   Eigen::Vector3d position_before_W = Eigen::Vector3d::Zero();
   Eigen::Vector3d position_after_W = Eigen::Vector3d::Zero();
