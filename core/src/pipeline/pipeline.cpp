@@ -432,7 +432,8 @@ struct OnlinePipeline::Impl {
 
   // Ends the window: searches, and when accepted moves the filter to the searched position (the dead-reckoned
   // end of the window plus the offset) with the search's posterior plus the dead reckoning's drift over the
-  // window, and the height of the model there. Declined, the filter is left exactly as it was.
+  // window, and the height of the model there -- unless the filter already agrees and is as certain (confirmed).
+  // Declined or confirmed, the filter is left exactly as it was (docs/method.md §Initial-position search).
   Status runInitialSearch(double t_s) {
     SearchWindow w = std::move(*search_window);
     search_window.reset();

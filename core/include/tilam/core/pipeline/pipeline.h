@@ -75,8 +75,9 @@ struct PipelineSettings {
   double initial_position_sigma_m = 0.005;  ///< the start defines W: known to the laser's precision
   /// The initial-position search (`--init-search R`, localization/initial_search.h; off by default): over the
   /// first init_search.window_m of the first interval, the dead-reckoned path is matched against the first scan's
-  /// terrain model within init_search.radius_m, and an accepted match resets the EKF's position (TILAM with the
-  /// terrain constraint only; docs/method.md §Initial-position search).
+  /// terrain model within init_search.radius_m, and an accepted match resets the EKF's position unless the EKF
+  /// already agrees with it and is as certain (TILAM with the terrain constraint only; docs/method.md
+  /// §Initial-position search).
   InitialSearchSettings init_search;
   double initial_attitude_sigma_rad = 0.01;
   /// Edge of the voxels that deduplicate the global map (each class separately, so labels survive).
