@@ -174,6 +174,12 @@ class PoseEkf {
   void beginTerrainModel(const Eigen::Vector3d& anchor_W);
   const Eigen::Vector3d& terrainAnchor() const noexcept { return terrain_anchor_W_; }
 
+  /// Replaces the position states by `position_W` with covariance `covariance` (3 x 3, symmetric positive
+  /// definite; else std::invalid_argument) and sets their cross-covariances with the other states to zero: a
+  /// position known from outside the filter's model, independent of what the filter knows (the initial-position
+  /// search, initial_search.h). Restarts the terrain spacing: the position has jumped.
+  void resetPosition(const Eigen::Vector3d& position_W, const Eigen::Matrix3d& covariance);
+
   // The pieces, exposed for the tests (finite differences, closed-form Kalman filter).
   /// The predicted state (eq. 10).
   static EkfState predictState(const EkfState& s, double speed_m_s, const Eigen::Vector3d& rate_B_rad_s, double dt_s);
