@@ -53,18 +53,17 @@ Result<CsvTable> readCsvTable(const std::filesystem::path& path, std::vector<std
   if (line != header)
     return Error(at(source, 1) + "expected the header '" + header + "', found " + io_detail::quoted(line, 80));
 
+  // A log cut off by a kill in the middle of a write (CsvLogAppender: the kernel may stop a write(2) at a page
+  // boundary) ends in a line with no line end. That line is dropped when it is not a whole row; one that parses is
+  // kept, as in a hand-made file without the last line end.
+  const std::size_t last_newline = text->rfind('\n');
+  const char* torn_tail = !text->empty() && text->back() != '\n' && last_newline != std::string::npos
+                              ? text->data() + last_newline + 1
+                              : nullptr;
   double previous_t = 0.0;
   std::size_t previous_line = 0;
-  while (reader.next(line)) {
-    const std::size_t n = reader.lineNumber();
-    if (line.empty()) {
-      // Only the end of the file may be blank.
-      std::string_view rest;
-      bool only_blank = true;
-      while (only_blank && reader.next(rest)) only_blank = rest.empty();
-      if (only_blank) break;
-      return Error(at(source, n) + "empty line; expected " + std::to_string(width) + " values (" + header + ")");
-    }
+  std::vector<double> row(width);
+  const auto parseRow = [&](std::string_view line, std::size_t n) -> Status {
     const std::size_t found = static_cast<std::size_t>(std::count(line.begin(), line.end(), ',')) + 1;
     if (found != width)
       return Error(at(source, n) + "expected " + std::to_string(width) + " comma-separated values (" + header +
@@ -78,9 +77,9 @@ Result<CsvTable> readCsvTable(const std::filesystem::path& path, std::vector<std
       if (!value || !std::isfinite(*value))
         return Error(at(source, n) + "column '" + std::string(table.columns[column]) + "': expected a " +
                      (value ? "finite " : "") + "number, found " + io_detail::quoted(field));
-      table.values.push_back(*value);
+      row[column] = *value;
     }
-    const double t = table.values[table.values.size() - width];
+    const double t = row[0];
     if (previous_line != 0 && !(t > previous_t)) {
       std::string a, b;
       io_detail::appendDouble(a, t);
@@ -88,7 +87,24 @@ Result<CsvTable> readCsvTable(const std::filesystem::path& path, std::vector<std
       return Error(at(source, n) + "t " + a + " is not after t " + b + " on line " + std::to_string(previous_line) +
                    "; times must increase strictly");
     }
-    previous_t = t;
+    return Status::ok();
+  };
+  while (reader.next(line)) {
+    const std::size_t n = reader.lineNumber();
+    if (line.empty()) {
+      // Only the end of the file may be blank.
+      std::string_view rest;
+      bool only_blank = true;
+      while (only_blank && reader.next(rest)) only_blank = rest.empty();
+      if (only_blank) break;
+      return Error(at(source, n) + "empty line; expected " + std::to_string(width) + " values (" + header + ")");
+    }
+    if (Status parsed = parseRow(line, n); !parsed) {
+      if (line.data() == torn_tail) break;  // the torn last write of a killed recorder
+      return parsed.error();
+    }
+    table.values.insert(table.values.end(), row.begin(), row.end());
+    previous_t = row[0];
     previous_line = n;
   }
   return table;

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "file_util.h"
 #include "tilam/io/atomic_file.h"
 #include "tilam/io/csv_logs.h"
 #include "tilam/io/pcd.h"
@@ -53,9 +54,10 @@ Result<SessionRecorder> SessionRecorder::create(const fs::path& dir, SessionMani
     }
     old = dir;
   }
-  // The start of the recording (the manifest and the logs' headers) is made in a sibling directory and renamed
-  // into place, the old session moved aside in one rename first: a process killed at any moment leaves `dir`
-  // absent, the old session, or a valid new one (and at worst a stale sibling), never a half-made directory.
+  // The start of the recording (the manifest and the logs' headers) is made in a sibling directory and put in
+  // place by one rename (or an atomic exchange with the old session): a process killed at any moment leaves
+  // `dir` absent (when there was none), the old session, or a valid new one (and at worst one stale sibling),
+  // never a half-made directory.
   const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
   fs::create_directories(parent, ec);
   if (ec) return Error(parent.string() + ": cannot create the directory: " + ec.message());
@@ -103,28 +105,11 @@ Result<SessionRecorder> SessionRecorder::create(const fs::path& dir, SessionMani
     fs::remove_all(temp, ec);
     return made.error();
   }
-  if (old) {
-    fs::path aside = dir;
-    aside += ".old-" + suffix;
-    fs::remove_all(aside, ec);
-    fs::rename(dir, aside, ec);
-    if (ec) {
-      fs::remove_all(temp, ec);
-      return Error(name + ": cannot move the old session aside: " + ec.message());
-    }
-    fs::rename(temp, dir, ec);
-    if (ec) {
-      fs::rename(aside, dir, ec);
-      fs::remove_all(temp, ec);
-      return Error(name + ": cannot put the new session in place");
-    }
-    fs::remove_all(aside, ec);
-  } else {
-    fs::rename(temp, dir, ec);
-    if (ec) {
-      fs::remove_all(temp, ec);
-      return Error(name + ": cannot create the session: " + ec.message());
-    }
+  // The old session is exchanged for the new one in one step (installDirectory), so that a kill at any moment
+  // leaves the old or the new session at `dir`, and at most one sibling beside it.
+  if (Status installed = io_detail::installDirectory(temp, dir, old.has_value()); !installed) {
+    fs::remove_all(temp, ec);
+    return installed.error().withContext(name + ": cannot put the new session in place");
   }
   impl->dir = dir;
   for (const LogFile& l : logs) {

@@ -1,5 +1,7 @@
 #include "tilam/io/csv_logs.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "io_test_util.h"
@@ -148,6 +150,41 @@ TEST_P(CsvBadInput, EmptyFileSaysHeaderExpected) {
 
 INSTANTIATE_TEST_SUITE_P(AllLogs, CsvBadInput, ::testing::ValuesIn(kKinds),
                          [](const auto& info) { return std::string(info.param.name); });
+
+TEST_P(CsvBadInput, OnlyAnUnterminatedLastLineMayBeATornWrite) {
+  // A recorder killed inside a write(2) leaves the last line cut and without its line end: every such cut of the
+  // last row that is not a whole row is dropped; the same cut with a line end, or anywhere but last, is an error.
+  const std::string row = GetParam().row;
+  std::string second = row;
+  second.replace(0, 1, "0.5");
+  const std::string head = std::string(GetParam().header) + "\n" + second + "\n";
+  path_ = freshDir() / "torn.csv";
+  for (std::size_t cut = 1; cut < row.size(); ++cut) {
+    const std::string torn = row.substr(0, cut);
+    if (std::count(torn.begin(), torn.end(), ',') == std::count(row.begin(), row.end(), ',')) continue;  // parses
+    writeText(path_, head + torn);
+    const Status dropped = GetParam().read(path_);
+    EXPECT_TRUE(dropped) << "cut " << cut << ": " << dropped.message();
+    writeText(path_, head + torn + "\n");
+    EXPECT_FALSE(GetParam().read(path_)) << "cut " << cut;
+    writeText(path_, head + torn + "\n" + row);
+    EXPECT_FALSE(GetParam().read(path_)) << "cut " << cut;
+  }
+}
+
+TEST(CsvLogs, ATornLastRowIsDroppedAndAWholeUnterminatedOneKept) {
+  const std::filesystem::path p = freshDir() / "imu.csv";
+  const std::string head = "t,roll,pitch,yaw,wx,wy,wz\n0.5,0.1,0.2,0.3,0.01,0.02,0.03\n";
+  writeText(p, head + "1,0.1,0.2,0.3,0.01");
+  Result<std::vector<ImuSample>> torn = readImuCsv(p);
+  ASSERT_TRUE(torn) << torn.message();
+  EXPECT_EQ(torn->size(), 1U);
+  writeText(p, head + "1,0.1,0.2,0.3,0.01,0.02,0.03");
+  Result<std::vector<ImuSample>> whole = readImuCsv(p);
+  ASSERT_TRUE(whole) << whole.message();
+  ASSERT_EQ(whole->size(), 2U);
+  EXPECT_EQ(whole->back().rate_B_rad_s.z(), 0.03);
+}
 
 TEST(CsvLogs, ImuRoundTripIsExact) {
   const auto dir = freshDir();

@@ -43,9 +43,11 @@ Result<std::vector<Marker>> readMarkersCsv(const std::filesystem::path& path);
 [[nodiscard]] Status writeMarkersCsv(const std::filesystem::path& path, const std::vector<Marker>& markers);
 
 /// One of the four logs, written as its samples arrive (SessionRecorder). create() truncates the file to its
-/// header line; each flush() appends the buffered rows with a single write(2) of whole lines, so a process killed
-/// at any moment leaves a file the reader above accepts, with every row flushed before. It refuses what the
-/// reader would reject (a non-finite value, a time not after the one before), naming the file and the sample.
+/// header line; each flush() appends the buffered rows of whole lines with write(2). A process killed at any
+/// moment leaves a file the readers above accept, with every row flushed before: the kernel may stop a write at
+/// a page boundary, which leaves a last line cut short and without its line end, and the readers drop such a line
+/// when it is not a whole row (an unterminated last line that parses is kept, as in a hand-made file). It refuses what
+/// the reader would reject (a non-finite value, a time not after the one before), naming the file and the sample.
 /// Move-only; not thread-safe.
 class CsvLogAppender {
  public:
