@@ -589,9 +589,9 @@ Result<JsonDocument> readReportDocument(const fs::path& path) {
   return parsed;
 }
 
-// report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
 Status readInitialSearch(const JsonDocument& doc, const ObjectReader& o, InitialSearchRecord& rec);
 
+// report.json's part of a PipelineResult; `map_points` gets the size map.pcd must have.
 Status readReport(const fs::path& path, PipelineResult& result, std::size_t& map_points,
                   std::vector<TerrainModelRecord>& terrain) {
   auto parsed = readReportDocument(path);
@@ -666,17 +666,7 @@ Status readInitialSearch(const JsonDocument& doc, const ObjectReader& o, Initial
   InitialSearchResult& q = rec.search;
   std::string status;
   TILAM_RETURN_IF_ERROR(o.string("status", status));
-  bool known = false;
-  for (InitialSearchStatus k :
-       {InitialSearchStatus::Accepted, InitialSearchStatus::Uninformative, InitialSearchStatus::Ambiguous,
-        InitialSearchStatus::OnEdge, InitialSearchStatus::NotCovered, InitialSearchStatus::TooFewPlaces,
-        InitialSearchStatus::NoTerrain, InitialSearchStatus::NotNeeded, InitialSearchStatus::Confirmed}) {
-    if (status == toString(k)) {
-      q.status = k;
-      known = true;
-    }
-  }
-  if (!known) return Error(o.at() + o.childPath("status") + ": unknown search status '" + status + "'");
+  if (Status st = fromString(status, q.status); !st) return Error(o.at() + o.childPath("status") + ": " + st.message());
   TILAM_RETURN_IF_ERROR(o.string("reason", q.reason));
   TILAM_RETURN_IF_ERROR(o.numbers("offset_m", 2, q.offset_m.data()));
   auto cov = o.member("covariance_m2");

@@ -233,10 +233,18 @@ std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfSt
   const int state_of_column[4] = {kStateX, kStateY, kStateZ, kStateYaw};
   int rows = 0;
   for (bool b : present) rows += b ? 1 : 0;
+  // The model's tilt (tx, ty) about the anchor is taken out of its prediction: the true attitude is the model's
+  // minus G(yaw) t, the true height the model's minus tx (y - y0) - ty (x - x0).
+  const double tx = s[kStateTiltX], ty = s[kStateTiltY];
+  const Eigen::Matrix2d G = tiltToAttitude(s[kStateYaw]);
+  const double c_yaw = std::cos(s[kStateYaw]), s_yaw = std::sin(s[kStateYaw]);
+  Eigen::Matrix2d dG_dyaw;
+  dG_dyaw << -c_yaw, -s_yaw, -s_yaw, c_yaw;
   TerrainConstraint c;
   c.residual = Eigen::VectorXd::Zero(rows);
   c.jacobian = Eigen::MatrixXd::Zero(rows, kEkfStateSize);
   c.noise = Eigen::MatrixXd::Zero(rows, rows);
+  c.pitch_row = p->has_yaw ? 1 : 0;
   int row = 0;
   for (int q = 0; q < 4; ++q) {
     if (!present[q]) continue;
@@ -246,18 +254,6 @@ std::optional<PoseEkf::TerrainConstraint> PoseEkf::terrainConstraint(const EkfSt
     for (int k = 0; k < 4; ++k) c.jacobian(row, state_of_column[k]) -= p->jacobian(q, k);
     const double floor = q == 3 ? settings.terrain_min_height_sigma_m : settings.terrain_min_angle_sigma_rad;
     c.noise(row, row) = p->sigma[q] * p->sigma[q] + floor * floor;
-    ++row;
-  }
-  // The model's tilt (tx, ty) about the anchor, taken out of its prediction: the true attitude is the model's minus
-  // G(yaw) t, the true height the model's minus tx (y - y0) - ty (x - x0).
-  const double tx = s[kStateTiltX], ty = s[kStateTiltY];
-  const Eigen::Matrix2d G = tiltToAttitude(s[kStateYaw]);
-  const double c_yaw = std::cos(s[kStateYaw]), s_yaw = std::sin(s[kStateYaw]);
-  Eigen::Matrix2d dG_dyaw;
-  dG_dyaw << -c_yaw, -s_yaw, -s_yaw, c_yaw;
-  row = 0;
-  for (int q = 0; q < 4; ++q) {
-    if (!present[q]) continue;
     if (q == 1 || q == 2) {
       const int k = q - 1;  // G's row: pitch, roll
       c.residual[row] += G(k, 0) * tx + G(k, 1) * ty;

@@ -9,6 +9,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "../settings_check.h"
+#include "tilam/core/terrain/observability.h"
 
 namespace tilam {
 namespace {
@@ -17,8 +18,6 @@ using core_detail::requireNonNegative;
 using core_detail::requirePositive;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-// Information below this is round-off (observability.cpp's threshold): a sigma of 1e6 m.
-constexpr double kNegligibleInformation = 1e-12;  // 1/m^2
 
 // One place's constraint at an offset: residual (pitch, roll) measured - model, its Jacobian d r / d offset and
 // its noise (the EKF's plus the measured attitude's covariance).
@@ -40,15 +39,7 @@ std::optional<PlaceTerm> placeTerm(const InitialSearchPlace& place, const Terrai
   s[kStateScale] = 1.0;
   const std::optional<PoseEkf::TerrainConstraint> c = PoseEkf::terrainConstraint(s, model, ekf);
   if (!c) return std::nullopt;
-  // Rows: yaw (when the model predicts it), pitch, roll, z (when it predicts it). The pitch row is the one with
-  // d/d pitch = 1 (the model's Jacobian has no attitude column but yaw).
-  const int pitch_row = c->jacobian(0, kStatePitch) == 1.0 ? 0 : 1;
-  PlaceTerm t;
-  t.residual = c->residual.segment<2>(pitch_row);
-  t.jacobian << c->jacobian(pitch_row, kStateX), c->jacobian(pitch_row, kStateY), c->jacobian(pitch_row + 1, kStateX),
-      c->jacobian(pitch_row + 1, kStateY);
-  t.noise = c->noise.block<2, 2>(pitch_row, pitch_row) + place.attitude_covariance;
-  return t;
+  return PlaceTerm{c->attitudeResidual(), c->attitudeJacobianXy(), c->attitudeNoise() + place.attitude_covariance};
 }
 
 // ln L and, optionally, the Gauss-Newton normal equations (sum J^T S^-1 J, sum J^T S^-1 r) at an offset.
@@ -120,6 +111,19 @@ const char* toString(InitialSearchStatus status) {
       return "confirmed";
   }
   return "?";
+}
+
+Status fromString(std::string_view text, InitialSearchStatus& out) {
+  for (InitialSearchStatus k :
+       {InitialSearchStatus::Accepted, InitialSearchStatus::Uninformative, InitialSearchStatus::Ambiguous,
+        InitialSearchStatus::OnEdge, InitialSearchStatus::NotCovered, InitialSearchStatus::TooFewPlaces,
+        InitialSearchStatus::NoTerrain, InitialSearchStatus::NotNeeded, InitialSearchStatus::Confirmed}) {
+    if (text == toString(k)) {
+      out = k;
+      return Status::ok();
+    }
+  }
+  return Error("unknown search status '" + std::string(text) + "'");
 }
 
 std::optional<double> initialSearchLogLikelihood(const std::vector<InitialSearchPlace>& places,

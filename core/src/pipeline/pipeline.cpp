@@ -23,6 +23,11 @@
 namespace tilam {
 namespace {
 
+// The 1-sigma of a 2 x 2 covariance along its least certain axis.
+double largestSigma(const Eigen::Matrix2d& covariance) {
+  return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(covariance).eigenvalues().maxCoeff());
+}
+
 using core_detail::requirePositive;
 using core_detail::selectLabel;
 
@@ -440,8 +445,7 @@ struct OnlinePipeline::Impl {
     InitialSearchSettings s = settings.init_search;
     if (w.cell_m > 0.0) s.grid_m = std::min(s.grid_m, w.cell_m);
     // The prior: the filter's initial horizontal sigma (the largest axis).
-    const double prior_sigma =
-        std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(initial_xy_covariance).eigenvalues().maxCoeff());
+    const double prior_sigma = largestSigma(initial_xy_covariance);
     Result<InitialSearchResult> found = searchInitialOffset(w.places, *w.model, ekf->settings(), s, prior_sigma);
     if (!found) return found.error();
     InitialSearchRecord rec;
@@ -476,10 +480,7 @@ struct OnlinePipeline::Impl {
       const Eigen::Vector2d gap = xy - ekf->state().head<2>();
       const Eigen::Matrix2d P_xy = ekf->covariance().topLeftCorner<2, 2>();
       const double d2 = gap.dot((C_xy + P_xy).ldlt().solve(gap));
-      const auto largest = [](const Eigen::Matrix2d& m) {
-        return std::sqrt(Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(m).eigenvalues().maxCoeff());
-      };
-      const double filter_sigma = largest(P_xy), search_sigma = largest(C_xy);
+      const double filter_sigma = largestSigma(P_xy), search_sigma = largestSigma(C_xy);
       if (d2 <= kAgreementChi2 && filter_sigma <= search_sigma) {
         rec.search.status = InitialSearchStatus::Confirmed;
         rec.search.reason = "confirmed: " + rec.search.reason + "; the filter agrees (Mahalanobis^2 " +

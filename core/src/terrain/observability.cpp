@@ -11,15 +11,27 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// Information below this is round-off (a plane's Jacobian is ~1e-16 rad/m, not 0): a sigma of 1e6 m means nothing
-// on a model 20 m wide, so it is reported as none.
-constexpr double kNegligibleInformation = 1e-12;  // 1/m^2
+}  // namespace
 
-double sigmaOf(double information) {
+double sigmaOfInformation(double information) {
   return information > kNegligibleInformation ? 1.0 / std::sqrt(information) : kInf;
 }
 
-}  // namespace
+std::optional<HeadingInformationRange> alongInformationOverHeadings(const TerrainModel& model,
+                                                                    const Eigen::Vector2d& xy_W,
+                                                                    const EkfSettings& settings, int headings) {
+  // The footprint's attitude depends on the heading (pitch is the slope along it), so the along-track information
+  // does too.
+  std::optional<HeadingInformationRange> range;
+  for (int h = 0; h < headings; ++h) {
+    const std::optional<TerrainObservability> o = terrainObservability(model, xy_W, M_PI * h / headings, settings);
+    if (!o) continue;
+    if (!range) range = HeadingInformationRange{o->along_information, o->along_information};
+    range->worst = std::min(range->worst, o->along_information);
+    range->best = std::max(range->best, o->along_information);
+  }
+  return range;
+}
 
 TerrainObservability decomposeInformation(const Eigen::Matrix2d& information, double yaw_rad) {
   TerrainObservability o;
@@ -32,8 +44,8 @@ TerrainObservability decomposeInformation(const Eigen::Matrix2d& information, do
   const Eigen::Vector2d l(-h.y(), h.x());
   o.along_information = std::max(0.0, h.dot(o.information * h));
   o.across_information = std::max(0.0, l.dot(o.information * l));
-  o.along_sigma_m = sigmaOf(o.along_information);
-  o.across_sigma_m = sigmaOf(o.across_information);
+  o.along_sigma_m = sigmaOfInformation(o.along_information);
+  o.across_sigma_m = sigmaOfInformation(o.across_information);
   // (I^-1)_hh = (l^T I l) / det I. "Singular" relative to the largest eigenvalue, so the test is scale-free.
   const double det = o.eigenvalues[0] * o.eigenvalues[1];
   if (o.eigenvalues[0] > kNegligibleInformation && o.eigenvalues[0] > 1e-12 * o.eigenvalues[1] && det > 0.0)
@@ -57,14 +69,9 @@ std::optional<TerrainObservability> terrainObservability(const TerrainModel& mod
   s[kStateRoll] = p->attitude.roll_rad;
   const std::optional<PoseEkf::TerrainConstraint> c = PoseEkf::terrainConstraint(s, model, settings);
   if (!c) return std::nullopt;
-  // terrainConstraint's rows: yaw (if predicted), pitch, roll, z (if predicted). Keep pitch and roll (see the
-  // header for why not the others).
-  const int pitch_row = p->has_yaw ? 1 : 0;
-  Eigen::Matrix2d J;
-  J << c->jacobian(pitch_row, kStateX), c->jacobian(pitch_row, kStateY), c->jacobian(pitch_row + 1, kStateX),
-      c->jacobian(pitch_row + 1, kStateY);
-  const Eigen::Matrix2d R = c->noise.block<2, 2>(pitch_row, pitch_row);
-  return decomposeInformation(J.transpose() * R.inverse() * J, yaw_rad);
+  // Pitch and roll only (see the header for why not the yaw and height rows).
+  const Eigen::Matrix2d J = c->attitudeJacobianXy();
+  return decomposeInformation(J.transpose() * c->attitudeNoise().inverse() * J, yaw_rad);
 }
 
 HeadingFunction nearestPoseHeading(const Trajectory& trajectory) {
@@ -110,19 +117,9 @@ ObservabilityMap observabilityMap(const SurfaceTerrainModel& model, const Headin
       m.along_information[k] = o->along_information;
       m.across_information[k] = o->across_information;
       m.min_eigenvalue[k] = o->eigenvalues[0];
-      // The footprint's attitude depends on the heading (pitch is the slope along it), so the along-track
-      // information does too; yaw + pi gives the same information (both angles change sign).
-      double worst = kInf, best = -kInf;
-      for (int h = 0; h < m.headings_sampled; ++h) {
-        const double a = M_PI * h / m.headings_sampled;
-        const std::optional<TerrainObservability> oh = terrainObservability(model, xy, a, settings);
-        if (!oh) continue;
-        worst = std::min(worst, oh->along_information);
-        best = std::max(best, oh->along_information);
-      }
-      if (best >= 0.0) {
-        m.worst_along_information[k] = worst;
-        m.best_along_information[k] = best;
+      if (const auto range = alongInformationOverHeadings(model, xy, settings, m.headings_sampled)) {
+        m.worst_along_information[k] = range->worst;
+        m.best_along_information[k] = range->best;
       }
     }
   }

@@ -25,13 +25,12 @@ const PipelineResult& runOf(const MethodRuns& runs, LocalizationMethod method) {
   return *it->second;
 }
 
-// terrain/observability.h: information under this (a sigma of 1e6 m) is round-off, not information.
-constexpr double kNegligibleInformation = 1e-12;  // 1/m^2
-constexpr int kHeadingsSampled = 36;              // over [0, pi), as observabilityMap's default
+constexpr int kHeadingsSampled = 36;  // over [0, pi), as observabilityMap's default
 
-// 1 / sqrt(information), NaN where it tells nothing (or nothing is known).
+// 1 / sqrt(information), NaN where it tells nothing (or nothing is known): the surface's no-data colour.
 double sigmaOrNaN(double information) {
-  return information > kNegligibleInformation ? 1.0 / std::sqrt(information) : std::nan("");
+  const double sigma = sigmaOfInformation(information);
+  return std::isfinite(sigma) ? sigma : std::nan("");
 }
 
 // The predicted along-track sigma of one terrain constraint at each vertex of the snapshot's mesh (the surface
@@ -52,10 +51,8 @@ std::vector<double> constraintSigmas(const TerrainSnapshot& snapshot, const Terr
     double information = std::nan("");
     if (!path.empty()) {
       if (auto o = terrainObservability(*snapshot.paper, xy, heading(xy), ekf)) information = o->along_information;
-    } else {
-      for (int h = 0; h < kHeadingsSampled; ++h)
-        if (auto o = terrainObservability(*snapshot.paper, xy, M_PI * h / kHeadingsSampled, ekf))
-          information = std::isnan(information) ? o->along_information : std::min(information, o->along_information);
+    } else if (auto range = alongInformationOverHeadings(*snapshot.paper, xy, ekf, kHeadingsSampled)) {
+      information = range->worst;
     }
     sigma[k] = sigmaOrNaN(information);
   }

@@ -199,6 +199,14 @@ class PoseEkf {
     Eigen::VectorXd residual;
     Eigen::MatrixXd jacobian;
     Eigen::MatrixXd noise;
+    int pitch_row = 0;  ///< the pitch row (1 when the model predicts yaw); roll is the next one
+
+    /// The pitch and roll rows: what the terrain tells of the horizontal position (terrain/observability.h, the
+    /// initial-position search).
+    Eigen::Vector2d attitudeResidual() const { return residual.segment<2>(pitch_row); }
+    /// d(pitch, roll residual) / d(x, y).
+    Eigen::Matrix2d attitudeJacobianXy() const { return jacobian.block<2, 2>(pitch_row, kStateX); }
+    Eigen::Matrix2d attitudeNoise() const { return noise.block<2, 2>(pitch_row, pitch_row); }
   };
   /// Empty when the model does not cover s.
   std::optional<TerrainConstraint> terrainConstraint(const EkfState& s, const TerrainModel& model) const {

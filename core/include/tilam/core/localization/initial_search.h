@@ -42,6 +42,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -105,6 +106,8 @@ enum class InitialSearchStatus {
   Confirmed,
 };
 const char* toString(InitialSearchStatus status);  ///< "accepted", "uninformative", ...
+/// Parses the names above; the Error says "unknown search status 'TEXT'".
+[[nodiscard]] Status fromString(std::string_view text, InitialSearchStatus& out);
 
 /// The outcome of one search.
 struct InitialSearchResult {

@@ -44,6 +44,13 @@
 
 namespace tilam {
 
+/// Information below this is round-off (a plane's Jacobian is ~1e-16 rad/m, not 0): a sigma of 1e6 m means nothing
+/// on a model 20 m wide, so it is reported as none (1/m^2).
+inline constexpr double kNegligibleInformation = 1e-12;
+
+/// 1 / sqrt(information), the 1-sigma an information gives; inf where it is negligible.
+double sigmaOfInformation(double information);
+
 /// The (x, y) information of one terrain constraint and what it means along and across the heading.
 struct TerrainObservability {
   Eigen::Matrix2d information = Eigen::Matrix2d::Zero();       ///< J^T R^-1 J, 1/m^2, W's x-y axes
@@ -64,6 +71,17 @@ struct TerrainObservability {
 /// cover the position.
 std::optional<TerrainObservability> terrainObservability(const TerrainModel& model, const Eigen::Vector2d& xy_W,
                                                          double yaw_rad, const EkfSettings& settings);
+
+/// The least and the most along-track information h^T I h at (x, y) over `headings` >= 1 headings evenly spaced
+/// in [0, pi) (yaw + pi gives the same information): the worst and the best heading to cross the place in.
+struct HeadingInformationRange {
+  double worst = 0.0;
+  double best = 0.0;
+};
+/// Empty where the model covers the footprint at none of the headings.
+std::optional<HeadingInformationRange> alongInformationOverHeadings(const TerrainModel& model,
+                                                                    const Eigen::Vector2d& xy_W,
+                                                                    const EkfSettings& settings, int headings);
 
 /// The split of an information matrix along and across a heading (the eigen-decomposition and sigmas of
 /// TerrainObservability); `information` must be symmetric positive semi-definite.
