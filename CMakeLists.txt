@@ -9,6 +9,15 @@ include(GNUInstallDirs)
 option(TILAM_WERROR "Treat compiler warnings as errors (CI turns this on)" OFF)
 option(TILAM_BUILD_TESTS "Build the test suite" ON)
 option(TILAM_FUZZ "Build only core, io and the libFuzzer targets of tests/fuzz (clang, sanitizers)" OFF)
+# The real third-party data the tests and benchmarks read (README "Test data"): never in the repository. The
+# environment variable of the same name overrides it at run time.
+if(DEFINED ENV{TILAM_TEST_DATA_DIR} AND NOT "$ENV{TILAM_TEST_DATA_DIR}" STREQUAL "")
+  set(tilam_default_test_data "$ENV{TILAM_TEST_DATA_DIR}")
+else()
+  get_filename_component(tilam_default_test_data "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+endif()
+set(TILAM_TEST_DATA_DIR "${tilam_default_test_data}" CACHE PATH
+    "Directory of the real test data (default: ../shared/data beside the source root)")
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3.10 REQUIRED)

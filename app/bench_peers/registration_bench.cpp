@@ -36,11 +36,11 @@ namespace {
 namespace fs = std::filesystem;
 using json = nlohmann::ordered_json;
 
-constexpr double kAccuracyTranslation_m = 0.03;  // the bar: 3 cm and 0.3 deg of the reference
+constexpr double kAccuracyTranslation_m = 0.03;  // accurate: within 3 cm and 0.3 deg of the reference
 constexpr double kAccuracyRotation_deg = 0.3;
 
 struct Options {
-  std::string data_dir = "tests/data";
+  std::string data_dir = defaultTestDataDir();
   std::string json_out;
   std::vector<std::string> cases = {"koide3", "car", "kitti", "sim-paper"};
   std::vector<std::string> methods;  // empty: all
@@ -222,7 +222,7 @@ std::string fixed(double v, int decimals) {
   return s.str();
 }
 
-// Our engine's time against the peers for one case, and whether the targets hold.
+// Our engine's time against the peers for one case, and whether our performance targets (README) hold.
 json caseSummary(const json& methods) {
   std::optional<double> ours, pcl_gicp_full, fastest_accurate_pcl;
   std::string fastest_name;
@@ -433,9 +433,7 @@ void addRegistrationBench(CLI::App& bench, int& exit_code) {
       "Registration speed and accuracy on real pairs (koide3, libpointmatcher car, KITTI 00 frames 0-5) and a\n"
       "simulated LMS200 turntable pair: the TILAM engine against PCL 1.13 ICP/GICP (full resolution and after a\n"
       "voxel grid) and Open3D (when python3-open3d is installed), in the same run.");
-  cmd->add_option("--data", o->data_dir,
-                  "The real pairs: a TILAM checkout's tests/data (the default is relative to the working directory)")
-      ->capture_default_str();
+  cmd->add_option("--data", o->data_dir, testDataOptionHelp())->capture_default_str();
   cmd->add_option("--json", o->json_out, "Write every number as JSON to this file");
   cmd->add_option("--cases", o->cases, "Cases: koide3 car kitti kitti-0-1 ... kitti-4-5 sim-paper")
       ->delimiter(',')

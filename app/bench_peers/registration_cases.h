@@ -1,5 +1,5 @@
 #pragma once
-// The cases of `tilam bench registration`: real pairs from tests/data with their reference transforms,
+// The cases of `tilam bench registration`: real pairs of the real test data with their reference transforms,
 // and a simulated LMS200 turntable pair with an EKF-like initial guess.
 
 #include <cstdint>
@@ -30,7 +30,8 @@ struct RegistrationCase {
 /// five KITTI pairs.
 std::vector<std::string> registrationCaseNames();
 
-/// Loads the named cases; `data_dir` holds the data folders of tests/data. An Error names the missing or bad file.
+/// Loads the named cases; `data_dir` holds the real data's folders (README "Test data"). An Error names the
+/// missing or bad file.
 Result<std::vector<RegistrationCase>> loadRegistrationCases(const std::filesystem::path& data_dir,
                                                             const std::vector<std::string>& names);
 

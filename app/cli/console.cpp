@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 
@@ -18,6 +19,21 @@ int runCommandLine(CLI::App& app, int argc, char** argv, const int& exit_code) {
     return fail(std::string("internal error: ") + e.what());
   }
   return exit_code;
+}
+
+std::string defaultTestDataDir() {
+  const char* env = std::getenv("TILAM_TEST_DATA_DIR");
+  return env != nullptr && *env != '\0' ? env : "../shared/data";
+}
+
+std::string testDataOptionHelp() {
+  return "The real third-party data (README \"Test data\"); default: $TILAM_TEST_DATA_DIR, else ../shared/data\n"
+         "relative to the working directory (run from a TILAM checkout's root). packaging/get-test-data.sh\n"
+         "fetches it";
+}
+
+std::string missingTestData(const std::string& message) {
+  return message + " (--data names the directory of the real test data; packaging/get-test-data.sh fetches it)";
 }
 
 int fail(const std::string& message) {

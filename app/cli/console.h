@@ -25,6 +25,16 @@ int fail(const std::string& message);
 /// kExitFailure with one line for an exception out of the libraries (a broken precondition: a bug).
 int runCommandLine(CLI::App& app, int argc, char** argv, const int& exit_code);
 
+/// Where the benchmarks find the real third-party data (README "Test data"): $TILAM_TEST_DATA_DIR when set, else
+/// ../shared/data relative to the working directory (a TILAM checkout's source root, beside its shared/).
+std::string defaultTestDataDir();
+
+/// The help text of a benchmark's --data option.
+std::string testDataOptionHelp();
+
+/// `message` (a dataset that could not be read) with what --data names and how to get the data.
+std::string missingTestData(const std::string& message);
+
 /// A progress bar on stderr when stderr is a terminal (redrawn in place), nothing otherwise.
 /// `label` names the work ("simulate"). The bar is cleared when the object is destroyed.
 /// With `show_eta`, the bar also shows the time left, extrapolated from the time since it was made.

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command_run.h"
+#include "real_data.h"
 #include "tilam/core/format.h"
 #include "tilam/core/ground/ground_filter.h"
 #include "tilam/io/cloud_readers.h"
@@ -144,7 +145,7 @@ TEST(Cli, BenchSimulateWritesJsonWithBothThreadCounts) {
   EXPECT_NE(r.out.find("rays/s"), std::string::npos) << r.out;
 }
 
-const fs::path kData = TILAM_TEST_DATA_DIR;
+const fs::path kData = tilam::test::realDataDir();
 
 // Rotation angle (deg) and translation (m) between two 4x4 row-major matrices given as 16 numbers each.
 std::pair<double, double> poseDifference(const std::vector<double>& a, const std::vector<double>& b) {
@@ -165,6 +166,7 @@ std::vector<double> numbers(const std::string& text) {
 }
 
 TEST(CliMerge, CarPairMatchesTheListedTransformWithinThreeCentimetres) {
+  TILAM_REQUIRE_REAL_DATA("libpointmatcher-car-pair");
   const fs::path out = scratch("car") / "T.txt";
   const fs::path aligned = scratch("car") / "aligned.ply";
   CommandRun r = tilam("merge '" + (kData / "libpointmatcher-car-pair" / "car_cloud401.csv").string() + "' '" +
@@ -184,6 +186,7 @@ TEST(CliMerge, CarPairMatchesTheListedTransformWithinThreeCentimetres) {
 }
 
 TEST(CliMerge, Koide3PairMatchesTheReferenceWithinThreeCentimetres) {
+  TILAM_REQUIRE_REAL_DATA("koide3-gicp-pair");
   const fs::path dir = kData / "koide3-gicp-pair";
   CommandRun r =
       tilam("merge '" + (dir / "251371071.pcd").string() + "' '" + (dir / "251370668.pcd").string() + "' --json");
@@ -204,6 +207,7 @@ TEST(CliMerge, Koide3PairMatchesTheReferenceWithinThreeCentimetres) {
 }
 
 TEST(CliMerge, ThreadCountDoesNotChangeTheTransform) {
+  TILAM_REQUIRE_REAL_DATA("koide3-gicp-pair");
   const fs::path dir = kData / "koide3-gicp-pair";
   const std::string pair = "'" + (dir / "251371071.pcd").string() + "' '" + (dir / "251370668.pcd").string() + "'";
   const fs::path one = scratch("threads") / "one.txt", all = scratch("threads") / "all.txt";
@@ -243,6 +247,7 @@ TEST(CliBench, UnknownCaseOrMethodFailsWithTheValidNames) {
 }
 
 TEST(CliMerge, NoOverlapIsRejectedWithExitOneAndNothingWritten) {
+  TILAM_REQUIRE_REAL_DATA("libpointmatcher-car-pair");
   const fs::path dir = kData / "libpointmatcher-car-pair";
   const fs::path out = scratch("far") / "T.txt";
   CommandRun r = tilam("merge '" + (dir / "car_cloud401.csv").string() + "' '" + (dir / "car_cloud400.csv").string() +
@@ -252,8 +257,16 @@ TEST(CliMerge, NoOverlapIsRejectedWithExitOneAndNothingWritten) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// A small cloud of our own for the tests of bad arguments, which need a readable file but no real data.
+fs::path syntheticCloud(const std::string& name) {
+  const fs::path file = scratch(name) / "cloud.xyz";
+  std::ofstream xyz(file);
+  for (int i = 0; i < 200; ++i) xyz << 0.1 * i << " " << std::sin(0.3 * i) << " " << 0.01 * i << "\n";
+  return file;
+}
+
 TEST(CliMerge, BadInputsNameTheFileOrOption) {
-  const fs::path car = kData / "libpointmatcher-car-pair" / "car_cloud400.csv";
+  const fs::path car = syntheticCloud("merge-bad");
   CommandRun missing = tilam("merge /nonexistent/a.pcd '" + car.string() + "'");
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("/nonexistent/a.pcd"), std::string::npos) << missing.err;
@@ -275,6 +288,7 @@ tilam::PointCloud readCloud(const fs::path& path) {
 }
 
 TEST(CliGround, KittiBinGetsAGroundFieldWithTheInputPointsInOrder) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const fs::path out = scratch("ground") / "000000.pcd";
   CommandRun r = tilam("ground '" + kKittiFrame.string() + "' --sensor-height 1.73 --out '" + out.string() + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -317,7 +331,7 @@ TEST(CliGround, BadInputFailsNamingTheFile) {
 }
 
 TEST(CliGround, MissingOrWrongArgumentsExitTwo) {
-  const std::string frame = "'" + kKittiFrame.string() + "'";
+  const std::string frame = "'" + syntheticCloud("ground-args").string() + "'";
   EXPECT_EQ(tilam("ground").exit_code, 2);
   EXPECT_EQ(tilam("ground " + frame).exit_code, 2);                   // --out missing
   EXPECT_EQ(tilam("ground --out x.pcd").exit_code, 2);                // INPUT missing
@@ -329,6 +343,7 @@ TEST(CliGround, MissingOrWrongArgumentsExitTwo) {
 // `tilam ground` died of a segmentation fault in estimateSensorHeight. Now every method takes it, and the
 // absurd point is non-ground.
 TEST(CliGround, RegressionAbsurdDepthInAKittiPrefixIsNonGroundNotACrash) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const fs::path dir = scratch("ground-absurd");
   std::string bytes = slurp(kKittiFrame).substr(0, 500 * 16);
   ASSERT_EQ(bytes.size(), 500u * 16u);
@@ -355,8 +370,8 @@ TEST(CliGround, RegressionAbsurdDepthInAKittiPrefixIsNonGroundNotACrash) {
   }
 }
 
-// The synthetic map of issue 10 at 200,000 points (same extent, a fiftieth of the density): `auto` detects a
-// map and the map method keeps it all ground; `--method scan` says so and does not.
+// The synthetic wavy map of `tilam bench ground` at 200,000 points (same extent, a fiftieth of the density): `auto`
+// detects a map and the map method keeps it all ground; `--method scan` says so and does not.
 TEST(CliGround, MethodAutoSplitsASyntheticMapWithTheMapMethod) {
   const fs::path dir = scratch("ground-map");
   std::ofstream xyz(dir / "map.xyz");
@@ -379,15 +394,20 @@ TEST(CliGround, MethodAutoSplitsASyntheticMapWithTheMapMethod) {
   ASSERT_EQ(scan.exit_code, 0) << scan.err;
   EXPECT_NE(scan.out.find("scan method"), std::string::npos) << scan.out;
   EXPECT_NE(scan.out.find("chosen"), std::string::npos) << scan.out;
-  // A KITTI scan stays a scan under auto.
+  EXPECT_EQ(tilam("ground '" + (dir / "map.xyz").string() + "' --method csf --out x.pcd").exit_code, 2);
+}
+
+TEST(CliGround, MethodAutoKeepsAKittiScanAScan) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
+  const fs::path dir = scratch("ground-kitti-auto");
   CommandRun kitti = tilam("ground '" + kKittiFrame.string() + "' --out '" + (dir / "kitti.pcd").string() + "'");
   ASSERT_EQ(kitti.exit_code, 0) << kitti.err;
   EXPECT_NE(kitti.out.find("scan method"), std::string::npos) << kitti.out;
   EXPECT_NE(kitti.out.find("detected"), std::string::npos) << kitti.out;
-  EXPECT_EQ(tilam("ground '" + kKittiFrame.string() + "' --method csf --out x.pcd").exit_code, 2);
 }
 
 TEST(CliBench, GroundBenchWritesJsonWithTimingsAndScores) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const fs::path json = scratch("bench") / "ground.json";
   CommandRun r = tilam("bench ground --data " + tilam::test::quoted(kData) +
                        " --repeats 1 --map-repeats 1 --map-points 100000 --json '" + json.string() + "'");
@@ -928,6 +948,7 @@ TEST(CliExport, UsageErrorsExitTwoBeforeTheSessionIsRead) {
 // `tilam bench startup` times whole processes: each must have produced a transform near the koide3
 // reference (both sides did the real work), and the JSON carries every series and the targets.
 TEST(CliBench, StartupBenchTimesTilamAndThePclProcessOnTheSameWork) {
+  TILAM_REQUIRE_REAL_DATA("koide3-gicp-pair");
   const fs::path json = scratch("startup") / "startup.json";
   CommandRun r = tilam("bench startup --data " + tilam::test::quoted(kData) + " --repeats 1 --pcl-repeats 1 --json " +
                        tilam::test::quoted(json));

@@ -2,6 +2,8 @@
 // that guard against trunks and tree tops, pseudo scan lines, errors, and real SemanticKITTI frames.
 #include "tilam/core/ground/ground_filter.h"
 
+#include "real_data.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -319,7 +321,7 @@ TEST(GroundFilter, SensorHeightIsTheDensestLayerBelowTheSensor) {
 // sidewalk 48, other-ground 49, lane-marking 60, terrain 72 (Patchwork++'s convention); unlabeled 0, outlier 1
 // and vegetation 70 are not scored.
 
-const fs::path kKitti = fs::path(TILAM_TEST_DATA_DIR) / "kitti00-semantickitti-6frames";
+const fs::path kKitti = test::realData("kitti00-semantickitti-6frames");
 
 std::string slurp(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
@@ -348,7 +350,7 @@ PointCloud readKittiFrame(const std::string& frame) {
 }
 
 TEST(GroundFilter, KittiFramesReachPrecisionAndRecallOf095) {
-  ASSERT_TRUE(fs::exists(kKitti / "000000.label")) << kKitti << " is missing: the frames ship in tests/data";
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   for (const char* frame : {"000000", "000001", "000002"}) {
     const PointCloud cloud = readKittiFrame(frame);
     ASSERT_GT(cloud.size(), 100000u) << frame;

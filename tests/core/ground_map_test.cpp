@@ -1,5 +1,5 @@
-// Ground split of clouds that are not one sensor-centred scan (map_ground.h, ground_split.h): the synthetic map
-// of issue 10, objects on a plane with known classes, the scan/map detector on real KITTI scans, and clouds
+// Ground split of clouds that are not one sensor-centred scan (map_ground.h, ground_split.h): a synthetic wavy
+// map, objects on a plane with known classes, the scan/map detector on real KITTI scans, and clouds
 // with absurd coordinates (a corrupt KITTI record) that once crashed estimateSensorHeight.
 #include <algorithm>
 #include <cmath>
@@ -19,12 +19,14 @@
 #include "tilam/core/ground/ground_split.h"
 #include "tilam/core/ground/map_ground.h"
 
+#include "real_data.h"
+
 namespace tilam {
 namespace {
 
 namespace fs = std::filesystem;
 
-// The synthetic map of issue 10 (the same generator as `tilam bench ground`'s map case): x, y uniform in
+// The synthetic wavy map (the same generator as `tilam bench ground`'s map case): x, y uniform in
 // +-100 m, z = 0.05 x + 0.3 sin(y / 7), every point ground, no other field.
 PointCloud syntheticMap(std::size_t n, std::uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -43,7 +45,7 @@ std::size_t countGround(const std::vector<PointLabel>& labels) {
 }
 
 TEST(GroundMap, SyntheticMapOfTenMillionPointsIsDetectedAsAMapAndIsAllGround) {
-  // The issue's cloud itself, 10 M points (a few seconds). The surface is smooth (slope <= 0.05 + 0.043,
+  // The benchmark's cloud itself, 10 M points (a few seconds). The surface is smooth (slope <= 0.05 + 0.043,
   // curvature <= 0.006 /m): no opening up to the 10-cell window lowers it by 0.3 m, and the cell's rise covers
   // the lowest point's offset, so every point is ground: the bound is exact, 0 non-ground.
   const PointCloud map = syntheticMap(10'000'000, 1);
@@ -60,7 +62,7 @@ TEST(GroundMap, SyntheticMapOfTenMillionPointsIsDetectedAsAMapAndIsAllGround) {
 }
 
 TEST(GroundMap, TheScanMethodOnTheSyntheticMapLosesWholeSectorsWhichIsWhyTheMapMethodExists) {
-  // The failure the issue reported, at a tenth of the points and the same extent: the scan method assumes a
+  // The failure that made the map method, at a tenth of the points and the same extent: the scan method assumes a
   // sensor above the origin. This pins the reason for the detector, not a property of the new method.
   const PointCloud map = syntheticMap(1'000'000, 2);
   GroundSplitSettings scan;
@@ -236,9 +238,9 @@ TEST(GroundMap, MethodNamesRoundTrip) {
 }
 
 // ---------------------------------------------------------------------------------------------------------
-// SemanticKITTI 00 (tests/data/kitti00-semantickitti-6frames): real single scans.
+// SemanticKITTI 00 (kitti00-semantickitti-6frames of the real data, real_data.h): real single scans.
 
-const fs::path kKitti = fs::path(TILAM_TEST_DATA_DIR) / "kitti00-semantickitti-6frames";
+const fs::path kKitti = test::realData("kitti00-semantickitti-6frames");
 
 PointCloud readKittiBin(const fs::path& path, std::size_t max_points = std::size_t(-1)) {
   std::ifstream in(path, std::ios::binary);
@@ -254,6 +256,7 @@ PointCloud readKittiBin(const fs::path& path, std::size_t max_points = std::size
 }
 
 TEST(GroundMap, KittiFramesAreDetectedAsScans) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   for (const char* frame : {"000000", "000001", "000002", "000003", "000004", "000005"}) {
     const PointCloud cloud = readKittiBin(kKitti / (std::string(frame) + ".bin"));
     ASSERT_GT(cloud.size(), 100000u) << frame;
@@ -268,6 +271,7 @@ TEST(GroundMap, KittiFramesAreDetectedAsScans) {
 // fault in estimateSensorHeight (the depth converted to size_t wrapped to layer 0, then the median of an
 // empty vector). Every step of the split must take it.
 TEST(GroundMap, RegressionAbsurdDepthInAKittiPrefixDoesNotCrashTheSplit) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   PointCloud cloud = readKittiBin(kKitti / "000000.bin", 500);
   ASSERT_EQ(cloud.size(), 500u);
   cloud.points[105].z() = -8.3e32;

@@ -96,13 +96,12 @@ set(asan_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 target_compile_options(driver_asan_tests PRIVATE -O1 -g -fno-omit-frame-pointer ${asan_flags} -D_GLIBCXX_ASSERTIONS
                                                  -Wno-maybe-uninitialized)
 target_link_options(driver_asan_tests PRIVATE ${asan_flags})
-target_compile_definitions(driver_asan_tests PRIVATE
-  TILAM_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
-  TILAM_TEST_OUTPUT_DIR="${CMAKE_CURRENT_BINARY_DIR}/driver_asan_tests-output")
+target_include_directories(driver_asan_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+tilam_test_definitions(driver_asan_tests)
 target_link_libraries(driver_asan_tests PRIVATE tilam::core tilam::io Qt5::SerialPort TBB::tbb Threads::Threads util
                                                 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 gtest_discover_tests(driver_asan_tests TEST_PREFIX "asan." DISCOVERY_TIMEOUT 60
-                     PROPERTIES LABELS "drivers;asan"
+                     PROPERTIES LABELS "drivers;asan" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
                                 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 
 # The terrain's observability of position (core) on simulated sessions: the node map against the true surface,

@@ -19,9 +19,9 @@ struct DocumentedBytes {
   std::vector<std::uint8_t> bytes;
 };
 
-/// The rows of TILAM_TEST_DATA_DIR/`relative_path`; a test failure when the file cannot be read.
+/// The rows of tests/data/`relative_path` (TILAM_DEVICE_EXAMPLES_DIR); a test failure when the file cannot be read.
 inline std::vector<DocumentedBytes> readDocumentedBytes(const std::string& relative_path) {
-  const std::string path = std::string(TILAM_TEST_DATA_DIR) + "/" + relative_path;
+  const std::string path = std::string(TILAM_DEVICE_EXAMPLES_DIR) + "/" + relative_path;
   std::ifstream in(path);
   EXPECT_TRUE(in) << "cannot read " << path;
   std::vector<DocumentedBytes> out;

@@ -1,4 +1,4 @@
-// Point cloud readers and writers: real third-party files (tests/data, TILAM_TEST_DATA_DIR, checked
+// Point cloud readers and writers: real third-party files (real_data.h, TILAM_TEST_DATA_DIR, checked
 // against their READMEs and raw bytes/text), round trips, the 3DTK frame and pose conventions, and every kind
 // of bad input. PCL as an oracle is in cloud_readers_pcl_test.cpp.
 
@@ -13,6 +13,7 @@
 #include <sstream>
 
 #include "io_test_util.h"
+#include "real_data.h"
 
 namespace tilam {
 namespace {
@@ -25,7 +26,7 @@ using test::writeText;
 
 #define EXPECT_HAS(text, part) EXPECT_NE((text).find(part), std::string::npos) << "in: " << (text)
 
-const fs::path kData = TILAM_TEST_DATA_DIR;
+const fs::path kData = test::realDataDir();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 LoadedCloud readOk(const fs::path& path, const CloudReadOptions& options = {}) {
@@ -163,6 +164,7 @@ TEST(CloudReadOptions, ValidateRejectsBadRanges) {
 // Real data, read in place
 
 TEST(RealData, KoidePcdMatchesReadmeCountBoundsAndRawBytes) {
+  TILAM_REQUIRE_REAL_DATA("koide3-gicp-pair");
   const fs::path file = kData / "koide3-gicp-pair" / "251370668.pcd";
   const LoadedCloud c = readOk(file);
   ASSERT_EQ(c.cloud.size(), 69088u);  // README: 69088 points, x y z intensity float32
@@ -192,6 +194,7 @@ TEST(RealData, KoidePcdMatchesReadmeCountBoundsAndRawBytes) {
 }
 
 TEST(RealData, CarCloud400CsvWithHeaderAndSpacesAroundCommas) {
+  TILAM_REQUIRE_REAL_DATA("libpointmatcher-car-pair");
   const LoadedCloud c = readOk(kData / "libpointmatcher-car-pair" / "car_cloud400.csv");
   ASSERT_EQ(c.cloud.size(), 24989u);  // README: header "x,y,z,nx,ny,nz", 24989 rows
   EXPECT_FALSE(c.cloud.hasIntensity());
@@ -202,6 +205,7 @@ TEST(RealData, CarCloud400CsvWithHeaderAndSpacesAroundCommas) {
 }
 
 TEST(RealData, CarCloud401WhitespaceWithoutHeader) {
+  TILAM_REQUIRE_REAL_DATA("libpointmatcher-car-pair");
   const LoadedCloud c = readOk(kData / "libpointmatcher-car-pair" / "car_cloud401.csv");
   ASSERT_EQ(c.cloud.size(), 25193u);  // README: no header, 25193 rows
   EXPECT_EQ(c.cloud.points[0], Eigen::Vector3d(2.6247663e+00, 5.2711742e-02, -1.0169336e+00));
@@ -210,6 +214,7 @@ TEST(RealData, CarCloud401WhitespaceWithoutHeader) {
 }
 
 TEST(RealData, KittiBinMatchesReadmeCountAndRawRecords) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const fs::path file = kData / "kitti00-semantickitti-6frames" / "000000.bin";
   const LoadedCloud c = readOk(file);
   ASSERT_EQ(c.cloud.size(), 124668u);  // README: 124668 points
@@ -237,6 +242,7 @@ std::size_t countInRange(const std::string& text, double min_cm, double max_cm) 
 }
 
 TEST(RealData, UosScanRangeFilterMatchesReadmeCounts) {
+  TILAM_REQUIRE_REAL_DATA("3dtk-dat-uos");
   const fs::path file = kData / "3dtk-dat-uos" / "scan000.3d";
   const LoadedCloud c = readOk(file);
   EXPECT_EQ(c.num_records, 81360u);               // README: 81360 lines
@@ -259,6 +265,7 @@ TEST(RealData, UosScanRangeFilterMatchesReadmeCounts) {
 }
 
 TEST(RealData, UosScanWithoutFilterKeepsEveryLineInOurFrame) {
+  TILAM_REQUIRE_REAL_DATA("3dtk-dat-uos");
   CloudReadOptions all;
   all.uos_range_filter = false;
   const LoadedCloud c = readOk(kData / "3dtk-dat-uos" / "scan000.3d", all);
@@ -270,6 +277,7 @@ TEST(RealData, UosScanWithoutFilterKeepsEveryLineInOurFrame) {
 }
 
 TEST(RealData, UosPoseOfScan001InOurFrame) {
+  TILAM_REQUIRE_REAL_DATA("3dtk-dat-uos");
   auto T = readUosPose(kData / "3dtk-dat-uos" / "scan001.pose");
   ASSERT_TRUE(T) << T.message();
   // README: "-3.10605 -7.50803 156.917" cm (x right, y up, z forward): 1.57 m forward, 3 cm left, 7.5 cm down.
@@ -650,6 +658,7 @@ TEST(Kitti, PartialRecordNamesItsByteOffset) {
 }
 
 TEST(Kitti, TruncatedRealFileIsAnError) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const auto dir = freshDir();
   std::string bytes = readText(kData / "kitti00-semantickitti-6frames" / "000000.bin");
   bytes.resize(bytes.size() - 3);

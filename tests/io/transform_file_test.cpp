@@ -8,13 +8,16 @@
 
 #include "tilam/core/rotation.h"
 
+#include "real_data.h"
+
 namespace tilam {
 namespace {
 
 namespace fs = std::filesystem;
 
 TEST(TransformFile, ReadsTheKoide3ReferenceFile) {
-  const fs::path path = fs::path(TILAM_TEST_DATA_DIR) / "koide3-gicp-pair" / "small_gicp_T_target_source.txt";
+  TILAM_REQUIRE_REAL_DATA("koide3-gicp-pair");
+  const fs::path path = test::realData("koide3-gicp-pair") / "small_gicp_T_target_source.txt";
   auto T = readTransformFile(path);
   ASSERT_TRUE(T) << T.message();
   EXPECT_NEAR(T->translation().x(), 0.488882, 1e-12);

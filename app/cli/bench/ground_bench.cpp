@@ -1,7 +1,7 @@
 // tilam bench ground: the scan method (classifyGround, single-threaded by design) and the map method
 // (classifyGroundInMap) on SemanticKITTI frame 000000 (124,668 points, true labels), a simulated paper-scenario
 // scan (the ray caster's labels, at the true pose), the merged map of that session's six scans (each at its
-// true pose, with its labels) and the synthetic map of issue 10 (10 M points, x, y uniform in +-100 m,
+// true pose, with its labels) and a synthetic wavy map (10 M points, x, y uniform in +-100 m,
 // z = 0.05 x + 0.3 sin(y / 7), all ground), with the scan/map detector and, on the scans, a bare height
 // threshold timed in the same run for reference. Medians over repeated runs in one process.
 #include "cli/bench/ground_bench.h"
@@ -37,7 +37,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct Options {
-  std::string data_dir = "tests/data";
+  std::string data_dir = defaultTestDataDir();
   int repeats = 21;
   int map_repeats = 5;
   std::size_t map_points = 10'000'000;
@@ -111,7 +111,7 @@ Result<std::vector<GroundCase>> simulatedCases() {
   return cases;
 }
 
-// The synthetic map of issue 10 (the same generator as tests/core/ground_map_test.cpp), all ground; the scan
+// The synthetic wavy map (the same generator as tests/core/ground_map_test.cpp), all ground; the scan
 // method gets what the inspector used to assume: a sensor at the origin, its height estimated.
 Result<GroundCase> syntheticMapCase(std::size_t n) {
   std::mt19937_64 rng(1);
@@ -151,7 +151,7 @@ void printMethod(const char* method, const Timing& t, std::size_t points, const 
 int runBench(const Options& o) {
   std::vector<GroundCase> cases;
   Result<GroundCase> k = kittiCase(o.data_dir);
-  if (!k) return fail(k.message() + " (--data names a TILAM checkout's tests/data)");
+  if (!k) return fail(missingTestData(k.message()));
   cases.push_back(std::move(*k));
   Result<std::vector<GroundCase>> simulated = simulatedCases();
   if (!simulated) return fail(simulated.message());
@@ -260,11 +260,10 @@ void addGroundBench(CLI::App& bench, int& exit_code) {
       "ground",
       "Time the ground split (one thread; the scan method, the map method and the scan/map detector) on\n"
       "SemanticKITTI frame 000000, a simulated paper-scenario scan, the merged map of that session's scans and\n"
-      "the synthetic 200 m x 200 m map of issue 10, with precision and recall against the true labels and, on\n"
-      "the scans, a bare height threshold for reference.");
-  cmd->add_option("--data", o->data_dir,
-                  "The real data: a TILAM checkout's tests/data (the default is relative to the working directory)")
-      ->capture_default_str();
+      "a synthetic 200 m x 200 m wavy map (z = 0.05 x + 0.3 sin(y / 7), all ground), with precision and\n"
+      "recall against the true labels and, on the scans, a bare height threshold for reference.\n"
+      "SemanticKITTI comes from the real test data (--data; README \"Test data\").");
+  cmd->add_option("--data", o->data_dir, testDataOptionHelp())->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Timed runs per case (the median is reported)")
       ->check(CLI::Range(1, 10000))
       ->capture_default_str();

@@ -51,11 +51,11 @@ std::vector<char*> argvOf(std::vector<std::string>& args) {
 // ---------------------------------------------------------------------------------------------------------
 // tilam bench startup
 
-constexpr double kHelpTarget_s = 0.030;       // the bar for `tilam --help` as a process
+constexpr double kHelpTarget_s = 0.030;       // our target for `tilam --help` as a process (README)
 constexpr double kMergeSpeedupTarget = 50.0;  // `tilam merge` against PCL GICP, both as whole processes
 
 struct StartupOptions {
-  std::string data_dir = "tests/data";
+  std::string data_dir = defaultTestDataDir();
   int repeats = 9;
   int pcl_repeats = 3;
   std::string json_out;
@@ -104,7 +104,7 @@ int runStartup(const StartupOptions& o) {
   const fs::path dir = fs::path(o.data_dir) / "koide3-gicp-pair";
   const fs::path target = dir / "251370668.pcd", source = dir / "251371071.pcd";
   Result<Eigen::Isometry3d> reference = readTransformFile(dir / "small_gicp_T_target_source.txt");
-  if (!reference) return fail(reference.message() + " (--data names a TILAM checkout's tests/data)");
+  if (!reference) return fail(missingTestData(reference.message()));
   char pattern[] = "/tmp/tilam-bench-startup-XXXXXX";
   const char* tmp_dir = mkdtemp(pattern);
   if (tmp_dir == nullptr) return fail(std::string("cannot create a temporary directory: ") + std::strerror(errno));
@@ -204,9 +204,7 @@ void addStartupBench(CLI::App& bench, int& exit_code) {
       "Whole-process times, alternating runs: `tilam --help`, `tilam merge` on the koide3 pair and PCL 1.13's\n"
       "GICP as a process on the same pair (tilam-bench-peers pcl-merge: PCL reads the files and registers them).\n"
       "Medians; targets: --help under 30 ms, tilam merge at least 50x faster than the PCL process.");
-  cmd->add_option("--data", o->data_dir,
-                  "The real data: a TILAM checkout's tests/data (the default is relative to the working directory)")
-      ->capture_default_str();
+  cmd->add_option("--data", o->data_dir, testDataOptionHelp())->capture_default_str();
   cmd->add_option("--repeats", o->repeats, "Runs of each tilam process")
       ->check(CLI::Range(1, 1000))
       ->capture_default_str();

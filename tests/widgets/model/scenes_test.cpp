@@ -17,6 +17,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "model_test_env.h"
+#include "real_data.h"
 #include "tilam/core/terrain/observability.h"
 
 namespace tilam::inspector {
@@ -367,9 +368,10 @@ TEST(ColorCloud, FallsBackToHeightWithoutTheAttributeAndRampsOverTheRange) {
 }
 
 // A cloud file without classes is split on opening with the method `tilam ground --method auto` picks, and the
-// ground view's caption says which: the synthetic map (here 100,000 points over the same 200 m x 200 m,
-// all ground) is a map, a KITTI scan is a scan.
+// ground view's caption says which: the synthetic wavy map of `tilam bench ground` (here 100,000 points over the same
+// 200 m x 200 m, all ground) is a map, a KITTI scan is a scan.
 TEST(ScenesTest, CloudFileCaptionSaysWhichGroundMethodSplitIt) {
+  TILAM_REQUIRE_REAL_DATA("kitti00-semantickitti-6frames");
   const std::filesystem::path dir = std::filesystem::path(TILAM_TEST_OUTPUT_DIR) / "ground-method";
   std::filesystem::create_directories(dir);
   const std::filesystem::path map_file = dir / "synthetic-map.xyz";
@@ -382,8 +384,7 @@ TEST(ScenesTest, CloudFileCaptionSaysWhichGroundMethodSplitIt) {
       xyz << x << " " << y << " " << 0.05 * x + 0.3 * std::sin(y / 7.0) << "\n";
     }
   }
-  const std::filesystem::path kitti =
-      std::filesystem::path(TILAM_TEST_DATA_DIR) / "kitti00-semantickitti-6frames" / "000000.bin";
+  const std::filesystem::path kitti = test::realData("kitti00-semantickitti-6frames") / "000000.bin";
   for (const auto& [file, method] : {std::pair{map_file, "map method"}, std::pair{kitti, "scan method"}}) {
     Result<InspectorDocument> doc = openDocument(file);
     ASSERT_TRUE(doc) << doc.message();

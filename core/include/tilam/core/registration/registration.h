@@ -68,8 +68,8 @@ const char* toString(Optimizer optimizer);        ///< "gn", "lm"
 /// is undefined, and the pipeline could not weigh the result (stateCovarianceFromRegistration).
 constexpr std::size_t kMinRegistrationInliers = 7;
 
-/// Every knob of registerClouds. The defaults are what `tilam merge` uses; they were chosen on the real pairs in
-/// tests/data (the measurements behind each: docs/method.md §Deviations; current timings and errors: README).
+/// Every knob of registerClouds. The defaults are what `tilam merge` uses; they were chosen on the real pairs of
+/// the test data (the measurements behind each: docs/method.md §Deviations; current timings and errors: README).
 struct RegistrationSettings {
   RegistrationMetric metric = RegistrationMetric::Gicp;
 

@@ -1,7 +1,7 @@
 #pragma once
 // The SICK LMS2xx (LMS200) telegram protocol over RS-232/422 as pure functions over bytes: telegrams are
 // encoded and decoded without any port, so that the decoder can be fed arbitrary bytes in a test and every
-// telegram of the SICK telegram listing round-trips byte-exactly (tests/data/lms200).
+// telegram of the SICK telegram listing round-trips byte-exactly (tests/data/lms200-telegram-examples).
 //
 // A telegram is STX (0x02), an address byte, a 16-bit little-endian length, a command byte, its data, a status
 // byte in the scanner's replies only, and a CRC-16 over everything before it, low byte first. The length counts
