@@ -1,5 +1,7 @@
+# With the check of Foxglove's JSON Schema subset (foxglove_json_schema.h).
 tilam_add_test(live_tests
   SOURCES base64_test.cpp endpoint_test.cpp foxglove_protocol_test.cpp live_server_test.cpp raw_websocket.cpp
+          foxglove_json_schema.cpp foxglove_json_schema_test.cpp
   LIBS tilam::live nlohmann_json::nlohmann_json
   LABELS live)
 
