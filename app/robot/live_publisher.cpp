@@ -2,7 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "tilam/core/terrain/terrain_mesh.h"
 #include "tilam/foxglove/messages.h"
@@ -29,10 +32,85 @@ live::ChannelSpec jsonChannel(const std::string& topic, const std::string& schem
   return live::ChannelSpec{topic, "json", schema_name, "jsonschema", schema.dump()};
 }
 
-nlohmann::json numberProperties(std::initializer_list<const char*> names) {
+// The JSON channels' schemas use only what Foxglove's viewers parse (docs/architecture.md §Live monitoring):
+// one "type" string per property, "properties" on every object, "items" on every array, "required" for the
+// fields always sent. A value the robot does not know is left out of the message, never sent as null.
+nlohmann::json typed(const char* type, const char* description = nullptr) {
+  nlohmann::json j = {{"type", type}};
+  if (description != nullptr) j["description"] = description;
+  return j;
+}
+
+nlohmann::json objectOf(nlohmann::json properties, const std::vector<std::string>& required,
+                        const char* description = nullptr) {
+  nlohmann::json j = {{"type", "object"}, {"properties", std::move(properties)}, {"required", required}};
+  if (description != nullptr) j["description"] = description;
+  return j;
+}
+
+nlohmann::json arrayOf(nlohmann::json items, const char* description = nullptr) {
+  nlohmann::json j = {{"type", "array"}, {"items", std::move(items)}};
+  if (description != nullptr) j["description"] = description;
+  return j;
+}
+
+nlohmann::json imuSchema() {
   nlohmann::json properties = nlohmann::json::object();
-  for (const char* n : names) properties[n] = {{"type", "number"}};
-  return properties;
+  std::vector<std::string> required;
+  for (const char* n : {"t_s", "roll_rad", "pitch_rad", "yaw_rad", "wx_rad_s", "wy_rad_s", "wz_rad_s"}) {
+    properties[n] = typed("number");
+    required.emplace_back(n);
+  }
+  return objectOf(std::move(properties), required, "an IMU sample: attitude and body rates");
+}
+
+nlohmann::json statusSchema() {
+  const nlohmann::json registration =
+      objectOf({{"scan", typed("integer")},
+                {"accepted", typed("boolean")},
+                {"converged", typed("boolean")},
+                {"rms_m", typed("number")},
+                {"inlier_ratio", typed("number")},
+                {"seconds", typed("number")}},
+               {"scan", "accepted", "converged"}, "the newest ICP run; absent before the first");
+  const nlohmann::json client = objectOf(
+      {{"address", typed("string")},
+       {"subscriptions", typed("integer")},
+       {"messages_sent", typed("integer")},
+       {"messages_dropped", typed("integer")},
+       {"buffered_bytes", typed("integer")},
+       {"max_buffered_bytes", typed("integer")}},
+      {"address", "subscriptions", "messages_sent", "messages_dropped", "buffered_bytes", "max_buffered_bytes"});
+  const nlohmann::json newest_scan =
+      objectOf({{"scan", typed("integer")}, {"used", typed("boolean")}, {"merged", typed("boolean")}},
+               {"scan", "used", "merged"}, "the newest scan; absent before the first");
+  return objectOf({{"state", typed("string", "running, finished, stopped or failed")},
+                   {"message", typed("string")},
+                   {"t_s", typed("number", "session time of the newest IMU sample processed")},
+                   {"scans_processed", typed("integer")},
+                   {"scans_used", typed("integer")},
+                   {"scans_merged", typed("integer")},
+                   {"map_points", typed("integer")},
+                   {"last_registration", registration},
+                   {"clients", arrayOf(client, "per connected client: what it got, lost and has waiting")},
+                   {"refused_connections", typed("integer")},
+                   {"protocol_errors", typed("integer")},
+                   {"record_dir", typed("string", "the recording's absolute path; absent when not recording")},
+                   {"scan_requests", typed("integer")},
+                   {"merge_requests", typed("integer")},
+                   {"scan_requested", typed("boolean")},
+                   {"scans_requested", arrayOf(typed("integer"))},
+                   {"scans_merged_on_request", arrayOf(typed("integer"))},
+                   {"newest_scan", newest_scan}},
+                  {"state", "message", "t_s", "scans_processed", "scans_used", "scans_merged", "map_points", "clients",
+                   "refused_connections", "protocol_errors", "scan_requests", "merge_requests", "scan_requested",
+                   "scans_requested", "scans_merged_on_request"},
+                  "the run's state, counts, the last ICP's quality and the live link");
+}
+
+// `value` under `key` when it is finite (nlohmann::json writes NaN and infinities as null); left out otherwise.
+void putFinite(nlohmann::json& j, const char* key, double value) {
+  if (std::isfinite(value)) j[key] = value;
 }
 
 // The inspector's slope colours: its ramp over 0..kSlopeColorScaleMaxDeg, a little transparent.
@@ -58,43 +136,23 @@ LivePublisher::LivePublisher(live::LiveServer& server, const SessionManifest& ma
   scan_ = server_.addChannel(protobufChannel(topics::kScan, "foxglove.PointCloud"), latched);
   map_ = server_.addChannel(protobufChannel(topics::kMap, "foxglove.PointCloud"), latched);
   terrain_ = server_.addChannel(protobufChannel(topics::kTerrain, "foxglove.SceneUpdate"), latched);
-  imu_ = server_.addChannel(jsonChannel(topics::kImu, "tilam.Imu",
-                                        {{"type", "object"},
-                                         {"properties", numberProperties({"t_s", "roll_rad", "pitch_rad", "yaw_rad",
-                                                                          "wx_rad_s", "wy_rad_s", "wz_rad_s"})}}),
-                            live::ChannelOptions{false, 8});
-  status_ = server_.addChannel(jsonChannel(topics::kStatus, "tilam.Status",
-                                           {{"type", "object"},
-                                            {"properties",
-                                             {{"state", {{"type", "string"}}},
-                                              {"message", {{"type", "string"}}},
-                                              {"t_s", {{"type", "number"}}},
-                                              {"scans_processed", {{"type", "integer"}}},
-                                              {"scans_used", {{"type", "integer"}}},
-                                              {"scans_merged", {{"type", "integer"}}},
-                                              {"map_points", {{"type", "integer"}}},
-                                              {"last_registration", {{"type", "object"}}},
-                                              {"clients", {{"type", "array"}}},
-                                              {"refused_connections", {{"type", "integer"}}},
-                                              {"protocol_errors", {{"type", "integer"}}},
-                                              {"record_dir", {{"type", {"string", "null"}}}},
-                                              {"scan_requests", {{"type", "integer"}}},
-                                              {"merge_requests", {{"type", "integer"}}},
-                                              {"scan_requested", {{"type", "boolean"}}},
-                                              {"scans_requested", {{"type", "array"}}},
-                                              {"scans_merged_on_request", {{"type", "array"}}},
-                                              {"newest_scan", {{"type", {"object", "null"}}}}}}}),
-                               latched);
+  imu_ = server_.addChannel(jsonChannel(topics::kImu, "tilam.Imu", imuSchema()), live::ChannelOptions{false, 8});
+  status_ = server_.addChannel(jsonChannel(topics::kStatus, "tilam.Status", statusSchema()), latched);
 }
 
 void LivePublisher::publishImu(const ImuSample& s) {
-  const nlohmann::json j = {{"t_s", s.t_s},
-                            {"roll_rad", s.attitude.roll_rad},
-                            {"pitch_rad", s.attitude.pitch_rad},
-                            {"yaw_rad", s.attitude.yaw_rad},
-                            {"wx_rad_s", s.rate_B_rad_s.x()},
-                            {"wy_rad_s", s.rate_B_rad_s.y()},
-                            {"wz_rad_s", s.rate_B_rad_s.z()}};
+  const double values[] = {s.t_s,
+                           s.attitude.roll_rad,
+                           s.attitude.pitch_rad,
+                           s.attitude.yaw_rad,
+                           s.rate_B_rad_s.x(),
+                           s.rate_B_rad_s.y(),
+                           s.rate_B_rad_s.z()};
+  // Every field is required: a sample with a non-finite value (which the pipeline refuses) is not sent.
+  if (!std::all_of(std::begin(values), std::end(values), [](double v) { return std::isfinite(v); })) return;
+  const nlohmann::json j = {{"t_s", values[0]},     {"roll_rad", values[1]}, {"pitch_rad", values[2]},
+                            {"yaw_rad", values[3]}, {"wx_rad_s", values[4]}, {"wy_rad_s", values[5]},
+                            {"wz_rad_s", values[6]}};
   server_.publish(imu_, wallTimeNs(), j.dump());
 }
 
@@ -150,7 +208,7 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
   const PipelineResult& r = pipeline.result();
   nlohmann::json j = {{"state", state},
                       {"message", message},
-                      {"t_s", pipeline.time_s()},
+                      {"t_s", pipeline.time_s()},  // finite: the pipeline refuses non-finite samples
                       {"scans_processed", r.scans.size()},
                       {"scans_used", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.used; })},
                       {"scans_merged", std::count_if(r.scans.begin(), r.scans.end(), [](auto& s) { return s.merged; })},
@@ -167,15 +225,18 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
                             {"max_buffered_bytes", c.max_buffered_bytes}});
   j["refused_connections"] = stats.refused_connections;
   j["protocol_errors"] = stats.protocol_errors;
+  // The optional fields (last_registration, record_dir, newest_scan) are left out when unknown, never null.
   for (auto it = r.scans.rbegin(); it != r.scans.rend(); ++it) {
     if (!it->registration) continue;
     const RegistrationResult& reg = *it->registration;
-    j["last_registration"] = {{"scan", it->scan_index},           {"accepted", reg.accepted},
-                              {"converged", reg.converged},       {"rms_m", reg.rms_m},
-                              {"inlier_ratio", reg.inlier_ratio}, {"seconds", it->registration_s}};
+    nlohmann::json last = {{"scan", it->scan_index}, {"accepted", reg.accepted}, {"converged", reg.converged}};
+    putFinite(last, "rms_m", reg.rms_m);
+    putFinite(last, "inlier_ratio", reg.inlier_ratio);
+    putFinite(last, "seconds", it->registration_s);
+    j["last_registration"] = std::move(last);
     break;
   }
-  j["record_dir"] = record_dir_.empty() ? nlohmann::json(nullptr) : nlohmann::json(record_dir_);
+  if (!record_dir_.empty()) j["record_dir"] = record_dir_;
   j["scan_requests"] = scan_requests_;
   j["merge_requests"] = merge_requests_;
   j["scan_requested"] = pipeline.scanRequested();
@@ -185,7 +246,6 @@ void LivePublisher::publishStatus(const OnlinePipeline& pipeline, const std::str
     if (s.requested) j["scans_requested"].push_back(s.scan_index);
     if (s.merged_on_request) j["scans_merged_on_request"].push_back(s.scan_index);
   }
-  j["newest_scan"] = nullptr;
   if (!r.scans.empty()) {
     const ScanOutcome& s = r.scans.back();
     j["newest_scan"] = {{"scan", s.scan_index}, {"used", s.used}, {"merged", s.merged}};

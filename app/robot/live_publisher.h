@@ -7,8 +7,13 @@
 //   /tilam/scan        foxglove.PointCloud     the newest used scan in "world", field `ground` (latched)
 //   /tilam/map         foxglove.PointCloud     the global map after each merge (latched)
 //   /tilam/terrain     foxglove.SceneUpdate    the newest terrain model, coloured by slope (latched)
-//   /tilam/imu         JSON                    every IMU sample (attitude and rates)
+//   /tilam/imu         JSON                    every IMU sample (attitude and rates) whose values are finite
 //   /tilam/status      JSON                    run state, counts and the last ICP's quality, once a second (latched)
+//
+// The JSON channels' schemas use only what Foxglove's viewers parse (one "type" string per property,
+// "properties", "items", "required"; docs/architecture.md §Live monitoring). A value the robot does not know is
+// left out of the message, never null: record_dir without a recording, newest_scan before the first scan,
+// last_registration before the first ICP (and its numbers when not finite).
 //
 // The services /tilam/scan_now and /tilam/merge_now are robot_services.h's.
 

@@ -1,5 +1,6 @@
 #include "robot/robot_services.h"
 
+#include <cmath>
 #include <cstdio>
 #include <utility>
 
@@ -10,10 +11,12 @@
 namespace tilam::robot {
 namespace {
 
-const nlohmann::json kEmptyRequestSchema = {{"type", "object"},
-                                            {"description", "no fields: {} (an empty payload is accepted too)"},
-                                            {"properties", nlohmann::json::object()},
-                                            {"additionalProperties", false}};
+// The schemas use only what Foxglove's viewers parse, as the JSON channels' (live_publisher.cpp): one "type"
+// string per property, "properties" on every object; a value the robot does not know is left out, never null.
+const nlohmann::json kEmptyRequestSchema = {
+    {"type", "object"},
+    {"description", "no fields: {} (an empty payload is accepted too; a request with fields is refused)"},
+    {"properties", nlohmann::json::object()}};
 
 live::ServiceSpec jsonService(const std::string& name, const std::string& type, const nlohmann::json& response) {
   return live::ServiceSpec{name,
@@ -28,20 +31,24 @@ std::string fixed(double value, int digits) {
   return text;
 }
 
-std::string scanNowReply(const std::optional<NextScan>& next) {
-  nlohmann::json j = {{"next_scan", nullptr}, {"eta_s", nullptr}};
+}  // namespace
+
+std::string scanNowResponse(const std::optional<NextScan>& next) {
+  nlohmann::json j;
   if (next) {
+    const bool eta_known = std::isfinite(next->eta_s);
     j["next_scan"] = next->index;
-    j["eta_s"] = next->eta_s;
-    j["message"] = "scan " + std::to_string(next->index) + ", the robot's next stop (in about " +
-                   fixed(next->eta_s, 1) + " s), will be used whatever the scan spacing";
+    if (eta_known) j["eta_s"] = next->eta_s;
+    j["message"] = "scan " + std::to_string(next->index) + ", the robot's next stop" +
+                   (eta_known ? " (in about " + fixed(next->eta_s, 1) + " s)" : std::string()) +
+                   ", will be used whatever the scan spacing";
   } else {
     j["message"] = "the robot's next scan will be used whatever the scan spacing";
   }
   return j.dump();
 }
 
-std::string mergeNowReply(const MergeOutcome& merge) {
+std::string mergeNowResponse(const MergeOutcome& merge) {
   const RegistrationResult& r = merge.registration;
   const std::string scan = "scan " + std::to_string(merge.scan_index);
   const std::string message =
@@ -49,32 +56,37 @@ std::string mergeNowReply(const MergeOutcome& merge) {
           ? scan + " joined the map: ICP RMSE " + fixed(r.rms_m, 3) + " m over " + std::to_string(r.num_inliers) +
                 " inliers; the EKF is not corrected (the scan lies in its past)"
           : scan + " was not merged: the ICP gate rejected it (" + r.rejection_reason + "); the map is unchanged";
-  return nlohmann::json{{"message", message},       {"scan", merge.scan_index},
-                        {"accepted", r.accepted},   {"rmse_m", r.rms_m},
-                        {"inliers", r.num_inliers}, {"reason", r.accepted ? "" : r.rejection_reason}}
-      .dump();
+  nlohmann::json j = {{"message", message},
+                      {"scan", merge.scan_index},
+                      {"accepted", r.accepted},
+                      {"inliers", r.num_inliers},
+                      {"reason", r.accepted ? "" : r.rejection_reason}};
+  // No inliers, no RMSE (the registration reports 0 then); never null.
+  if (r.num_inliers > 0 && std::isfinite(r.rms_m)) j["rmse_m"] = r.rms_m;
+  return j.dump();
 }
-
-}  // namespace
 
 RobotServices::RobotServices(live::LiveServer& server) {
   const nlohmann::json scan_response = {
       {"type", "object"},
       {"properties",
        {{"message", {{"type", "string"}}},
-        {"next_scan", {{"type", {"integer", "null"}}, {"description", "index of the scan that will be used"}}},
-        {"eta_s", {{"type", {"number", "null"}}, {"description", "wall-clock seconds until it is taken"}}}}},
-      {"required", {"message", "next_scan", "eta_s"}}};
+        {"next_scan",
+         {{"type", "integer"}, {"description", "index of the scan that will be used; absent when not known"}}},
+        {"eta_s",
+         {{"type", "number"}, {"description", "wall-clock seconds until it is taken; absent when not known"}}}}},
+      {"required", {"message"}}};
   const nlohmann::json merge_response = {
       {"type", "object"},
       {"properties",
        {{"message", {{"type", "string"}}},
         {"scan", {{"type", "integer"}}},
         {"accepted", {{"type", "boolean"}}},
-        {"rmse_m", {{"type", "number"}, {"description", "RMS distance of the ICP inliers"}}},
+        {"rmse_m",
+         {{"type", "number"}, {"description", "RMS distance of the ICP inliers; absent when there are none"}}},
         {"inliers", {{"type", "integer"}}},
         {"reason", {{"type", "string"}, {"description", "why the ICP gate rejected it; empty when accepted"}}}}},
-      {"required", {"message", "scan", "accepted", "rmse_m", "inliers", "reason"}}};
+      {"required", {"message", "scan", "accepted", "inliers", "reason"}}};
   server.addAsyncService(jsonService(foxglove::topics::kScanNowService, "tilam.ScanNow", scan_response),
                          [this](std::string_view request, live::LiveServer::ServiceResponder reply) {
                            push(Kind::ScanNow, request, std::move(reply));
@@ -129,7 +141,7 @@ bool RobotServices::poll(const Context& context) {
         std::lock_guard<std::mutex> lock(mutex_);
         ++scan_requests_;
       }
-      call.reply(live::ServiceReply::success(scanNowReply(next)));
+      call.reply(live::ServiceReply::success(scanNowResponse(next)));
       continue;
     }
     if (context.state == "failed") {
@@ -146,7 +158,7 @@ bool RobotServices::poll(const Context& context) {
       ++merge_requests_;
     }
     merged = merged || merge->registration.accepted;
-    call.reply(live::ServiceReply::success(mergeNowReply(*merge)));
+    call.reply(live::ServiceReply::success(mergeNowResponse(*merge)));
   }
   return merged;
 }

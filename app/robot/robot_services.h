@@ -3,10 +3,13 @@
 // calls. The pipeline runs on the robot's main thread; the server thread only queues a call, and the main loop
 // answers it between two measurements (RobotServices::poll), through the call's responder.
 //
-//   /tilam/scan_now   request {}  ->  {"message": str, "next_scan": int|null, "eta_s": number|null}
+//   /tilam/scan_now   request {}  ->  {"message": str, "next_scan": int, "eta_s": number}
 //   /tilam/merge_now  request {}  ->  {"message": str, "scan": int, "accepted": bool, "rmse_m": number,
 //                                      "inliers": int, "reason": str}
-// Both take "{}" or an empty payload; a refusal is a serviceCallFailure whose message says why.
+// Both take "{}" or an empty payload; a refusal is a serviceCallFailure whose message says why. The schemas use
+// only what Foxglove's viewers parse (one "type" string per property); a value the robot does not know is left
+// out of the response, never null: next_scan and eta_s when the source does not know its next scan (the devices),
+// rmse_m when the registration had no inliers.
 
 #include <deque>
 #include <functional>
@@ -24,6 +27,11 @@ struct NextScan {
   int index = 0;
   double eta_s = 0.0;  ///< wall-clock seconds until its sweep ends (at the playback speed)
 };
+
+/// The /tilam/scan_now response (JSON text): next_scan and eta_s when `next` is known.
+std::string scanNowResponse(const std::optional<NextScan>& next);
+/// The /tilam/merge_now response (JSON text) of a registration that ran; rmse_m only when it had inliers.
+std::string mergeNowResponse(const MergeOutcome& merge);
 
 /// The queue between the server thread and the main loop. Thread-safe.
 class RobotServices {

@@ -5,7 +5,7 @@
 #   1. scan_now once scan 0 is in: the next scan k is used (status scans_requested == [k]); after the run
 #      scan_now fails ("the run is over"); record_dir is the recording's absolute path.
 #   2. merge_now after the run: the last scan (5, skipped) joins the map; a second call fails naming it, and a
-#      request with fields is refused.
+#      request with fields is refused. Without --record the status has no record_dir (left out, never null).
 # Every wait is bounded; the robot is killed on any exit.
 #
 # Usage: robot_services_test.sh TILAM_ROBOT NODE_DIR OUT_DIR PROBE
@@ -65,7 +65,7 @@ start_robot --sim --scenario paper --seed 3 --speed 50
 wait_for_log "run finished" 300
 status_now "$out/status2.json" finished
 check "$out/status2.json" "the last scan before merge_now" 's.newest_scan.used === false && s.newest_scan.merged === false &&
-  s.record_dir === null && s.merge_requests === 0'
+  !("record_dir" in s) && s.merge_requests === 0'
 last=$(field "$out/status2.json" 's.newest_scan.scan')
 node "$node_dir/conformance.mjs" --url "$url" --call-service /tilam/merge_now --timeout-s 60 \
   --out "$out/merge_now.json" >"$out/merge_now.txt" 2>&1 || fail "merge_now (npm): $(cat "$out/merge_now.txt")"

@@ -136,6 +136,27 @@ TEST(LiveModel, StatusFieldsAreRead) {
   EXPECT_EQ(st.last_registration, "ICP of scan 38: accepted, rms 0.012 m, inliers 91 %");
 }
 
+// The robot leaves out what it does not know (never null): no recording, no registration yet, a registration
+// without inliers (no rms_m).
+TEST(LiveModel, StatusWithoutItsOptionalFieldsIsRead) {
+  LiveModel model;
+  apply(model, t::kStatus,
+        R"({"state":"running","message":"","t_s":1.5,"scans_processed":0,"scans_used":0,"scans_merged":0,)"
+        R"("map_points":0,"clients":[],"scan_requests":0,"merge_requests":0,"scan_requested":false,)"
+        R"("scans_requested":[],"scans_merged_on_request":[]})");
+  const RobotStatus& st = model.snapshot().status;
+  EXPECT_EQ(st.state, "running");
+  EXPECT_FALSE(st.ended());
+  EXPECT_DOUBLE_EQ(st.t_s, 1.5);
+  EXPECT_EQ(st.record_dir, "");
+  EXPECT_EQ(st.last_registration, "");
+  apply(model, t::kStatus,
+        R"({"state":"running","message":"","t_s":9.0,"scans_processed":2,"scans_used":2,"scans_merged":1,)"
+        R"("map_points":100,"last_registration":{"scan":1,"accepted":false,"converged":false,"inlier_ratio":0},)"
+        R"("newest_scan":{"scan":1,"used":true,"merged":false}})");
+  EXPECT_EQ(model.snapshot().status.last_registration, "ICP of scan 1: rejected, inliers 0 %");
+}
+
 TEST(LiveModel, BadMessagesAreErrorsNamingTheTopicAndChangeNothing) {
   LiveModel model;
   apply(model, t::kMap, foxglove::encodePointCloud(0, "world", labelledCloud(10, 0)));

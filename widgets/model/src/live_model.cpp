@@ -36,15 +36,16 @@ RobotStatus parseStatus(std::string_view payload) {
   s.scans_used = count("scans_used");
   s.scans_merged = count("scans_merged");
   s.map_points = count("map_points");
+  // The robot leaves out what it does not know (record_dir, last_registration and its numbers, newest_scan): an
+  // absent field is empty here, never an error.
   if (j.contains("last_registration") && j["last_registration"].is_object()) {
     const nlohmann::json& r = j["last_registration"];
-    const auto number = [&](const char* key) {
-      return r.contains(key) && r[key].is_number() ? r[key].get<double>() : 0.0;
-    };
+    const auto has = [&](const char* key) { return r.contains(key) && r[key].is_number(); };
     s.last_registration = "ICP of scan " + std::to_string(r.value("scan", -1)) + ": " +
-                          (r.value("accepted", false) ? "accepted" : "rejected") + ", rms " +
-                          formatFixed(number("rms_m"), 3) + " m, inliers " +
-                          formatFixed(100.0 * number("inlier_ratio"), 0) + " %";
+                          (r.value("accepted", false) ? "accepted" : "rejected");
+    if (has("rms_m")) s.last_registration += ", rms " + formatFixed(r["rms_m"].get<double>(), 3) + " m";
+    if (has("inlier_ratio"))
+      s.last_registration += ", inliers " + formatFixed(100.0 * r["inlier_ratio"].get<double>(), 0) + " %";
   }
   return s;
 }
