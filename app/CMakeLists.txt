@@ -78,9 +78,15 @@ install(PROGRAMS bench_peers/open3d_registration.py DESTINATION ${CMAKE_INSTALL_
 
 # tilam-robot: the robot-side daemon (simulator or drivers -> pipeline -> recording + live server). No Qt GUI
 # (QtCore only, for the serial ports), no VTK.
-add_executable(tilam-robot robot/main.cpp robot/live_publisher.cpp robot/robot_services.cpp)
+# Its live channels and services (robot/live_publisher.h, robot/robot_services.h) are a library of their own, so
+# that the live tests check the schemas and messages the robot advertises and sends (tests/live).
+add_library(tilam_robot_live STATIC robot/live_publisher.cpp robot/robot_services.cpp)
+tilam_target_defaults(tilam_robot_live)
+target_link_libraries(tilam_robot_live PUBLIC tilam::core tilam::io tilam::live tilam::foxglove tilam::inspector
+                                              tilam_app_common nlohmann_json::nlohmann_json)
+add_executable(tilam-robot robot/main.cpp)
 tilam_target_defaults(tilam-robot)
-target_link_libraries(tilam-robot PRIVATE tilam::core tilam::io tilam::drivers tilam::live tilam::foxglove
-                                          tilam::inspector tilam::capture tilam::emulate
+target_link_libraries(tilam-robot PRIVATE tilam_robot_live tilam::core tilam::io tilam::drivers tilam::live
+                                          tilam::foxglove tilam::inspector tilam::capture tilam::emulate
                                           tilam_cli_common tilam_capture_cli CLI11::CLI11 nlohmann_json::nlohmann_json)
 install(TARGETS tilam-robot RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

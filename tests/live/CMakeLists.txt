@@ -1,8 +1,10 @@
-# With the check of Foxglove's JSON Schema subset (foxglove_json_schema.h).
+# With the check of Foxglove's JSON Schema subset (foxglove_json_schema.h) and tilam-robot's own channels and
+# services (tilam_robot_live) on a loopback server: every JSON schema it advertises is in the subset, every
+# message kind fits its schema (robot_json_schema_test.cpp).
 tilam_add_test(live_tests
   SOURCES base64_test.cpp endpoint_test.cpp foxglove_protocol_test.cpp live_server_test.cpp raw_websocket.cpp
-          foxglove_json_schema.cpp foxglove_json_schema_test.cpp
-  LIBS tilam::live nlohmann_json::nlohmann_json
+          foxglove_json_schema.cpp foxglove_json_schema_test.cpp robot_json_schema_test.cpp
+  LIBS tilam::live tilam_robot_live tilam::drivers nlohmann_json::nlohmann_json
   LABELS live)
 
 # Our own client of a live robot (LiveClient + the foxglove decoders), run by robot_live_test.sh beside the npm one.
