@@ -1,4 +1,4 @@
-// tilam study: the operating-envelope study (issue 13). On which terrain, with which odometry, does the terrain
+// tilam study: the operating-envelope study. On which terrain, with which odometry, does the terrain
 // aid pay? Simulates the paper scenario over a grid of conditions (encoder slip x relief x slip model x seeds),
 // runs the methods on every session and tabulates TILAM's error against each baseline's.
 //

@@ -1,6 +1,6 @@
 #pragma once
-// The offline fixed-interval smoother of the pose EKF (docs/method.md §Smoother, `tilam process --smooth`):
-// Rauch-Tung-Striebel over the filter's record of one run. The filter's estimate at time t uses the
+// The offline fixed-interval smoother of the pose EKF (`tilam process --smooth`; docs/method.md §Estimator
+// upgrades): Rauch-Tung-Striebel over the filter's record of one run. The filter's estimate at time t uses the
 // measurements up to t; the smoothed one uses every measurement of the run, so the ICP merge at the end of an
 // interval corrects the whole interval, not only the pose after it. A review tool wants the latter; the robot,
 // which must act now, has only the former.

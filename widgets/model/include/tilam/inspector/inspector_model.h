@@ -2,7 +2,7 @@
 // What the inspector holds and decides, without Qt or VTK: the open document and its method runs, the view
 // it shows, the operator's merge session (MapBuilder, pending proposal, accept/force/reject/undo), and the
 // export jobs. The Qt controllers (widgets/) only ask this model, run its jobs on their worker thread and show
-// the outcome; a live source will feed the same model as files do.
+// the outcome. A robot watched live feeds its own model, LiveModel (live_model.h), not this one.
 //
 // Threading: an InspectorModel and a MergeSession belong to one thread (the GUI's). Work that takes long is
 // split into a job made on that thread (a value that copies or shares immutable inputs), run on any thread,
