@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <ostream>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -214,8 +215,21 @@ TEST_F(ProfileChartTest, ChartsComeToRestWithAlignedPlotAreas) {
   }
 }
 
-// Oracle: the charts' own series. showProfiles draws the pitch chart at once and the roll chart on a later
-// event-loop turn; a newer call drops a roll update still waiting.
+// One drawing of a ProfileChart: which charts, and the points of both charts' first lines right after it.
+struct Drawing {
+  ProfileChart::Charts which;
+  int pitch, roll;
+  bool operator==(const Drawing& o) const { return which == o.which && pitch == o.pitch && roll == o.roll; }
+};
+
+std::ostream& operator<<(std::ostream& os, const Drawing& d) {
+  const char* names[] = {"Both", "Pitch", "Roll"};
+  return os << names[static_cast<int>(d.which)] << " (pitch " << d.pitch << ", roll " << d.roll << " points)";
+}
+
+// Oracle: the charts' own series, and what the chart says it drew (drawn()). showProfiles draws the pitch chart
+// at once and the roll chart on a later event-loop turn; a newer call drops a roll update still waiting. Every wait
+// is for the event itself (the roll update done), bounded only against a chart that never draws.
 TEST_F(ProfileChartTest, ShowProfilesDrawsRollOnALaterTurnAndANewerCallSupersedesIt) {
   ProfileChart chart;
   const QList<QtCharts::QChartView*> views = chart.findChildren<QtCharts::QChartView*>();
@@ -224,9 +238,13 @@ TEST_F(ProfileChartTest, ShowProfilesDrawsRollOnALaterTurnAndANewerCallSupersede
     const QList<QtCharts::QAbstractSeries*> lines = views[k]->chart()->series();
     return lines.isEmpty() ? -1 : static_cast<QtCharts::QLineSeries*>(lines.front())->count();
   };
-  const auto wait = [&] {
-    for (int pass = 0; pass < 200 && chart.updating(); ++pass) QTest::qWait(5);
-  };
+  std::vector<Drawing> drawings;
+  QObject::connect(&chart, &ProfileChart::drawn, [&](ProfileChart::Charts which) {
+    drawings.push_back({which, points(0), points(1)});
+  });
+  const auto rollDone = [&] { return QTest::qWaitFor([&] { return !chart.updating(); }, 30'000); };
+  using C = ProfileChart::Charts;
+
   const std::vector<TerrainProfileSample> samples = climb();
   const int n = static_cast<int>(samples.size());
   chart.showProfiles({ProfileSeries{"run", samples, false, kMagenta}});
@@ -234,16 +252,25 @@ TEST_F(ProfileChartTest, ShowProfilesDrawsRollOnALaterTurnAndANewerCallSupersede
   EXPECT_EQ(points(0), n);
   EXPECT_EQ(points(1), -1) << "the roll chart was drawn in the same turn";
   EXPECT_EQ(chart.profiles().size(), 1u);
-  wait();
-  EXPECT_FALSE(chart.updating());
+  ASSERT_TRUE(rollDone()) << "the roll chart was never drawn";
   EXPECT_EQ(points(1), n);
+  EXPECT_EQ(drawings, (std::vector<Drawing>{{C::Pitch, n, -1}, {C::Roll, n, n}}));
 
+  // A roll update superseded by setProfiles, then a third call whose roll update comes after the superseded
+  // one's turn (single-shot timers of one interval fire in the order they were started): by the time it is
+  // drawn, the superseded update has had its turn, and it must not have drawn anything.
+  drawings.clear();
   chart.showProfiles({ProfileSeries{"run", {samples.begin(), samples.begin() + 10}, false, kMagenta}});
   chart.setProfiles({});
   EXPECT_FALSE(chart.updating());
-  QTest::qWait(50);
   EXPECT_EQ(points(0), -1);
-  EXPECT_EQ(points(1), -1) << "a superseded roll update was drawn";
+  EXPECT_EQ(points(1), -1);
+  chart.showProfiles({ProfileSeries{"run", {samples.begin(), samples.begin() + 20}, false, kMagenta}});
+  ASSERT_TRUE(rollDone()) << "the roll chart was never drawn";
+  EXPECT_EQ(points(1), 20);
+  EXPECT_EQ(drawings,
+            (std::vector<Drawing>{{C::Pitch, 10, n}, {C::Both, -1, -1}, {C::Pitch, 20, -1}, {C::Roll, 20, 20}}))
+      << "a superseded roll update was drawn";
 }
 
 // Oracle: the pixels on the screen (the X server's, not a fresh render of the widget). The chart views draw

@@ -306,6 +306,7 @@ void ProfileChart::setProfiles(const std::vector<ProfileSeries>& profiles, Chart
   alignPlotAreas();
   for (int q = 0; q < static_cast<int>(impl_->views.size()); ++q)
     if (!skip(q)) impl_->views[static_cast<std::size_t>(q)]->viewport()->update();  // with the window's next paint
+  emit drawn(which);
 }
 
 void ProfileChart::alignPlotAreas() {

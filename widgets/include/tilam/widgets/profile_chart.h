@@ -38,6 +38,7 @@ class ProfileChart : public QWidget {
   ~ProfileChart() override;
 
   enum class Charts { Both, Pitch, Roll };
+  Q_ENUM(Charts)
   /// Shows `profiles` in place of what was shown, in both charts or one; axis ranges fit the data of all of
   /// them. Lines like those shown (a growing live profile) take the new points in place. Supersedes a pending
   /// showProfiles.
@@ -54,6 +55,11 @@ class ProfileChart : public QWidget {
   /// as PNG atomically (temp file, then rename). The error names the path. Throws std::invalid_argument for an
   /// empty size.
   [[nodiscard]] Status saveImage(const std::filesystem::path& png, QSize size) const;
+
+ signals:
+  /// The charts `which` now show profiles(): at the end of each setProfiles, and so when the roll chart of a
+  /// showProfiles has been drawn (a superseded one is not).
+  void drawn(tilam::widgets::ProfileChart::Charts which);
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;
