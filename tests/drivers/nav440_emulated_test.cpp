@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <memory>
+#include <optional>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -112,30 +114,125 @@ TEST(Nav440Emulated, ConnectsToAStreamingUnitAndSetsA1AtTheRate) {
   EXPECT_EQ(c.decoder.crc_errors, 0u);
 }
 
+// A ByteLink that passes everything through and, once tapping, decodes a copy of what is read: the unit's time
+// field of every A1 packet the host received, as the unit stamped it.
+class TapLink final : public drivers::ByteLink {
+ public:
+  explicit TapLink(drivers::ByteLink& inner) : inner_(inner) {}
+  const std::string& name() const override { return inner_.name(); }
+  Status write(const std::vector<std::uint8_t>& bytes) override { return inner_.write(bytes); }
+  Result<std::vector<std::uint8_t>> read(double timeout_s) override {
+    auto bytes = inner_.read(timeout_s);
+    if (bytes && tapping_) {
+      decoder_.feed(*bytes);
+      while (std::optional<nav440::Packet> p = decoder_.next()) {
+        if (p->type != nav440::kAngle1) continue;
+        const Result<nav440::AngleData> data = nav440::parseAngleData(*p);
+        EXPECT_TRUE(data.isOk()) << data.message();
+        if (data) times_ms_.push_back(data->time_ms);
+      }
+    }
+    return bytes;
+  }
+  Status setBaudRate(int baud) override { return inner_.setBaudRate(baud); }
+  int baudRate() const override { return inner_.baudRate(); }
+  void discardInput() override { inner_.discardInput(); }
+  drivers::LinkCounters counters() const override { return inner_.counters(); }
+
+  void startTapping() { tapping_ = true; }
+  const std::vector<std::uint32_t>& a1TimesMs() const { return times_ms_; }
+
+ private:
+  drivers::ByteLink& inner_;
+  nav440::PacketDecoder decoder_{nav440::PacketDecoder::Side::Host};
+  bool tapping_ = false;
+  std::vector<std::uint32_t> times_ms_;
+};
+
+// Oracle: the unit's clock. The rate is what the unit's time field says, not when the packets arrived (a busy
+// machine delays them): every A1 packet the host receives is stamped exactly one period (10 ms x the divider of
+// the configured rate) after the one before (38400 baud carries A1 at 10 and 50 Hz: none is skipped), and the
+// driver passed on each of them as a sample.
 TEST(Nav440Emulated, StreamsAtTheConfiguredRate) {
   for (double rate_hz : {10.0, 50.0}) {
     EmulatedImu emu(0.0, 0.0);
-    auto link = openLink(emu.port->path());
+    auto serial_link = openLink(emu.port->path());
+    TapLink link(*serial_link);
     nav440::ImuOptions options;
     options.rate_hz = rate_hz;
-    nav440::Imu imu(*link, options, emu.clock());
+    nav440::Imu imu(link, options, emu.clock());
     ASSERT_TRUE(imu.connect());
+    const auto period_ms = static_cast<std::uint32_t>(std::lround(1000.0 / rate_hz));
+    ASSERT_EQ(static_cast<std::uint32_t>(imu.rateDivider()) * 10u, period_ms);
+    link.startTapping();
     const std::size_t n = rate_hz > 20 ? 100 : 30;
     const std::vector<ImuSample> samples = readSamples(imu, n);
     ASSERT_GE(samples.size(), n) << rate_hz << " Hz";
-    // The unit's clock: every packet one period after the one before (no gap, no repeat).
+    const std::vector<std::uint32_t>& times = link.a1TimesMs();
+    ASSERT_EQ(times.size(), samples.size()) << rate_hz << " Hz: A1 packets received and samples passed on";
+    int off_period = 0;
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      const std::uint32_t step_ms = times[k] - times[k - 1];
+      if (step_ms != period_ms && ++off_period <= 5)
+        ADD_FAILURE() << rate_hz << " Hz: packet " << k << " stamped " << step_ms << " ms after the one before, not "
+                      << period_ms;
+    }
+    EXPECT_EQ(off_period, 0) << rate_hz << " Hz: steps of the unit's clock other than one period";
+    // The count over the unit's time: one packet per period, none twice.
+    EXPECT_EQ(times.back() - times.front(), period_ms * (times.size() - 1)) << rate_hz << " Hz";
     const nav440::ImuCounters c = imu.counters();
     EXPECT_EQ(c.gaps, 0u) << rate_hz << " Hz";
+    EXPECT_EQ(c.missed, 0u) << rate_hz << " Hz";
     EXPECT_EQ(c.duplicates, 0u) << rate_hz << " Hz";
     EXPECT_EQ(c.samples, samples.size());
-    // The host's stamps: the same rate on the world's clock, within the generous bounds a shared machine needs.
-    const double span_s = samples.back().t_s - samples.front().t_s;
-    ASSERT_GT(span_s, 0.0);
-    const double measured_hz = static_cast<double>(samples.size() - 1) / span_s;
-    EXPECT_GT(measured_hz, 0.7 * rate_hz);
-    EXPECT_LT(measured_hz, 1.3 * rate_hz);
-    for (std::size_t k = 1; k < samples.size(); ++k) EXPECT_GT(samples[k].t_s, samples[k - 1].t_s);
   }
+}
+
+// Oracle: the unit's clock and the pose source. The device driven directly (no thread, no terminal), with polls
+// as a late thread makes them: however far apart the polls, the packets are those of every output tick up to
+// the last poll, each stamped with its tick's time and carrying its tick's attitude.
+TEST(Nav440Device, ALatePollSendsEveryPacketItOwesStampedWithItsTick) {
+  constexpr double kYawRate_rad_s = 0.2;
+  const auto yawAt = [](double t_s) { return wrapAngle(-1.0 + kYawRate_rad_s * t_s); };
+  emulate::PoseSource source = [&](double t_s) {
+    Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
+    T.linear() = Eigen::AngleAxisd(yawAt(t_s), Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    return T;
+  };
+  emulate::Nav440DeviceConfig config;
+  config.power_up.rate_divider = 10;  // 10 Hz: 38400 baud carries it
+  emulate::Nav440Device device(source, config);
+  nav440::PacketDecoder decoder(nav440::PacketDecoder::Side::Host);
+  std::vector<nav440::AngleData> received;
+  const auto poll = [&](double t_s, bool line_idle) {
+    decoder.feed(device.poll(t_s, line_idle));
+    while (std::optional<nav440::Packet> p = decoder.next()) {
+      const Result<nav440::AngleData> data = nav440::parseAngleData(*p);
+      ASSERT_TRUE(data.isOk()) << data.message();
+      received.push_back(*data);
+    }
+  };
+  // Punctual polls every millisecond for 1 s, then polls 0 to 0.45 s apart (the line busy when the poll comes:
+  // the bytes of the last one may still be going out), up to 6 s.
+  double t = 0.0;
+  for (; t < 1.0; t += 0.001) poll(t, true);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> gap(0.0, 0.45);
+  for (int k = 0; t < 6.0; ++k) {
+    t = std::min(6.0, t + gap(rng));
+    poll(t, k % 2 == 0);
+  }
+  // Ticks 0, 10, ..., 600: every tick at k / 100 s up to t = 6 s that is a multiple of the divider.
+  ASSERT_EQ(received.size(), 61u);
+  for (std::size_t k = 0; k < received.size(); ++k) {
+    EXPECT_EQ(received[k].time_ms, 100u * k) << "packet " << k;
+    const ImuSample sample = nav440::toImuSample(received[k], 0.0);
+    EXPECT_NEAR(std::remainder(sample.attitude.yaw_rad - yawAt(0.1 * static_cast<double>(k)), 2 * M_PI), 0.0,
+                kAngleQuantum_rad + 1e-9)
+        << "packet " << k << ": not the attitude of its tick";
+  }
+  EXPECT_EQ(device.packetsSent(), 61u);
+  EXPECT_EQ(device.packetsSkipped(), 0u);
 }
 
 TEST(Nav440Emulated, AttitudesAndRatesMatchTheSimulatorAlongTheHillyPath) {

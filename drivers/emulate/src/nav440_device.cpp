@@ -1,6 +1,7 @@
 // The emulated NAV440 of nav440_device.h.
 #include "tilam/emulate/nav440_device.h"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -12,6 +13,8 @@ namespace {
 // The unit's algorithm rate; the continuous outputs are divided down from it.
 constexpr double kTickHz = 100.0;
 constexpr std::uint32_t kMsPerTick = 10;
+// Start bit, 8 data bits, stop bit: the line's time of a byte is this over the baud rate.
+constexpr double kBitsPerByte = 10.0;
 // A pause in the host's bytes this long ends a terminal ping "UUPK" (a person at a terminal types no faster).
 constexpr double kInputPauseS = 0.05;
 // Mixed into the seed so that the IMU's numbers differ from the other devices' of the same scenario.
@@ -94,7 +97,7 @@ void Nav440Device::receive(const std::uint8_t* bytes, std::size_t n, double t_s)
 }
 
 void Nav440Device::handle(const nav440::Packet& command, double t_s) {
-  tick(tickAt(t_s));  // a polled packet carries the latest tick
+  advance(tickAt(t_s));  // a polled packet carries the latest tick
   const std::uint16_t baud_code = fields_.baud_code;
   const std::vector<nav440::Packet> replies = nav440::deviceReplies(command, fields_, latest_);
   for (const nav440::Packet& p : replies) queue_.push_back({t_s + config_.reply_delay_s, nav440::encode(p), 0});
@@ -103,37 +106,61 @@ void Nav440Device::handle(const nav440::Packet& command, double t_s) {
   ++commands_;
 }
 
-std::vector<std::uint8_t> Nav440Device::poll(double t_s, bool line_idle) {
-  if (decoder_.pending() > 0 && t_s - last_input_s_ > kInputPauseS) {
-    if (std::optional<nav440::Packet> ping = decoder_.idle()) handle(*ping, t_s);
-  }
-  std::vector<std::uint8_t> out;
+void Nav440Device::send(const std::vector<std::uint8_t>& bytes, double t_s) {
+  out_.insert(out_.end(), bytes.begin(), bytes.end());
+  line_free_s_ = std::max(line_free_s_, t_s) + static_cast<double>(bytes.size()) * kBitsPerByte / baud_;
+}
+
+bool Nav440Device::sendRepliesDue(double t_s) {
   while (!queue_.empty() && queue_.front().at_s <= t_s) {
-    Scheduled& s = queue_.front();
-    out.insert(out.end(), s.bytes.begin(), s.bytes.end());
-    const int baud_after = s.baud_after;
+    const Scheduled s = std::move(queue_.front());
     queue_.pop_front();
-    if (baud_after != 0) {
-      baud_pending_ = baud_after;
-      break;
+    send(s.bytes, s.at_s);
+    if (s.baud_after != 0) {
+      baud_pending_ = s.baud_after;
+      return false;
     }
   }
-  if (baud_pending_ != 0 && out.empty() && line_idle) {
-    baud_ = baud_pending_;
-    baud_pending_ = 0;
-  }
-  // The continuous packet: every `divider` ticks, when the line has carried everything before it.
-  const std::int64_t k = tickAt(t_s);
-  tick(k);
-  const std::int64_t divider = fields_.rate_divider;
-  if (divider > 0 && k >= next_output_tick_) {
-    next_output_tick_ = (k / divider + 1) * divider;
-    if (line_idle && out.empty() && queue_.empty() && baud_pending_ == 0) {
-      out = nav440::encode(nav440::angleDataPacket(latest_, fields_.continuous_type));
+  return true;
+}
+
+void Nav440Device::advance(std::int64_t k) {
+  // From power-up (the first call's tick) on, every tick once.
+  for (std::int64_t j = tick_ < 0 ? k : tick_ + 1; j <= k; ++j) {
+    const double t_j = static_cast<double>(j) / kTickHz;
+    tick(j);
+    if (baud_pending_ == 0) sendRepliesDue(t_j);
+    const std::int64_t divider = fields_.rate_divider;
+    if (divider <= 0) {
+      next_output_tick_ = j + 1;  // no output owed while it is off
+      continue;
+    }
+    if (j < next_output_tick_) continue;
+    next_output_tick_ = (j / divider + 1) * divider;
+    // The continuous packet of tick j, when the line (at its rate, on the unit's clock) has carried everything
+    // before it by then and no reply or rate change is waiting.
+    if (line_free_s_ <= t_j + 1e-9 && queue_.empty() && baud_pending_ == 0) {
+      send(nav440::encode(nav440::angleDataPacket(latest_, fields_.continuous_type)), t_j);
       ++packets_sent_;
     } else {
       ++packets_skipped_;
     }
+  }
+}
+
+std::vector<std::uint8_t> Nav440Device::poll(double t_s, bool line_idle) {
+  if (decoder_.pending() > 0 && t_s - last_input_s_ > kInputPauseS) {
+    if (std::optional<nav440::Packet> ping = decoder_.idle()) handle(*ping, t_s);
+  }
+  // Every tick up to now, in order: a late call sends what each tick owed, stamped with that tick's time.
+  advance(tickAt(t_s));
+  if (baud_pending_ == 0) sendRepliesDue(t_s);
+  std::vector<std::uint8_t> out;
+  out.swap(out_);
+  if (baud_pending_ != 0 && out.empty() && line_idle) {
+    baud_ = baud_pending_;
+    baud_pending_ = 0;
+    line_free_s_ = t_s;
   }
   return out;
 }

@@ -4,7 +4,11 @@
 // the tick before (log(R_prev^T R) / dt, as the simulator does), with the scenario's attitude noise, rate noise
 // and a constant rate bias drawn from the seed. It answers the host's commands with deviceReplies() and streams
 // the continuous packet (A1 at 100 Hz at power-up) every `divider` ticks when the line is free; a packet due
-// while the line is still busy is not sent. A baud rate set with SF takes effect once its reply has left.
+// while the line is still busy is not sent. Every tick is computed, in order, on the unit's clock, and whether the
+// line is free at a tick is decided on that clock too (the bytes sent before, at the baud rate, from their own
+// times): a poll that comes late (a busy machine) sends the packets of every tick it owes, each with its tick's
+// data and time, so what the unit sends does not depend on how punctual its thread is. A baud rate set with SF
+// takes effect once its reply has left.
 
 #include <cstdint>
 #include <deque>
@@ -63,6 +67,11 @@ class Nav440Device final : public Device {
   };
   void handle(const nav440::Packet& command, double t_s);
   void tick(std::int64_t k);  // the algorithm's tick k (at k / 100 s): latest_ from the source
+  // Runs every tick after the latest up to k, each with the replies due by then and its continuous packet.
+  void advance(std::int64_t k);
+  // Sends the replies due by t_s, in order; false when one switches the rate (the rest wait for it).
+  bool sendRepliesDue(double t_s);
+  void send(const std::vector<std::uint8_t>& bytes, double t_s);  // into out_, on the line from t_s
   std::int64_t tickAt(double t_s) const;
 
   PoseSource source_;
@@ -79,6 +88,8 @@ class Nav440Device final : public Device {
   Eigen::Matrix3d R_W_B_prev_ = Eigen::Matrix3d::Identity();
   nav440::AngleData latest_;
   std::deque<Scheduled> queue_;
+  std::vector<std::uint8_t> out_;  // for the next poll()
+  double line_free_s_ = 0.0;       // when the bytes sent so far have left the line, on the unit's clock
   std::uint64_t packets_sent_ = 0;
   std::uint64_t packets_skipped_ = 0;
   std::uint64_t commands_ = 0;
