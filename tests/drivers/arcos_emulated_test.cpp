@@ -70,6 +70,53 @@ std::vector<arcos::SipReading> readFor(arcos::Robot& robot, const emulate::Emula
   return all;
 }
 
+// Reads SIPs until `done` (called under the port's lock after each read) holds. `limit_s` of the world's clock
+// bounds the wait for a device that never gets there; it is no measure of anything.
+template <class Done>
+std::vector<arcos::SipReading> readUntil(arcos::Robot& robot, EmulatedPioneer& emu, Done done, double limit_s = 30.0) {
+  std::vector<arcos::SipReading> all;
+  const double end = emu.world->now() + limit_s;
+  for (;;) {
+    {
+      auto lock = emu.port->lock();
+      if (done(all)) return all;
+    }
+    if (emu.world->now() > end) {
+      ADD_FAILURE() << "not there after " << limit_s << " s of the world's clock";
+      return all;
+    }
+    auto sips = robot.readSips(0.2);
+    EXPECT_TRUE(sips.isOk()) << sips.message();
+    if (!sips) return all;
+    all.insert(all.end(), sips->begin(), sips->end());
+  }
+}
+
+// The device's number of each reading (0: the first SIP it sent), found in order in its log of SIPs sent.
+std::vector<std::uint64_t> sipNumbers(const std::vector<arcos::SipReading>& readings, EmulatedPioneer& emu) {
+  auto lock = emu.port->lock();
+  const std::deque<arcos::StandardSip>& sent = emu.device->sentSips();
+  const std::uint64_t first = emu.device->sipsSent() - sent.size();
+  std::vector<std::uint64_t> numbers;
+  std::size_t at = 0;
+  for (const auto& r : readings) {
+    while (at < sent.size() && sent[at] != r.sip) ++at;
+    if (at == sent.size()) {
+      ADD_FAILURE() << "a SIP the robot never sent (or no longer in its log), at " << r.sample.t_s;
+      return {};
+    }
+    numbers.push_back(first + at);
+    ++at;
+  }
+  return numbers;
+}
+
+// The distance between two SIPs' positions (XPOS, YPOS: 15-bit counters that wrap), mm.
+double stepMm(const arcos::SipReading& a, const arcos::SipReading& b, const arcos::ConversionFactors& f) {
+  const auto delta = [](int p, int q) { return static_cast<double>(((q - p) % 32768 + 49152) % 32768 - 16384); };
+  return std::hypot(delta(a.sip.x, b.sip.x), delta(a.sip.y, b.sip.y)) * f.dist_conv_mm;
+}
+
 TEST(ArcosEmulated, HandshakeReadsTheIdentityOpensAndEnablesTheMotors) {
   EmulatedPioneer emu;
   auto link = openAt(emu.port->path());
@@ -133,6 +180,9 @@ TEST(ArcosEmulated, ARobotStillOpenForAnEarlierClientIsClosedFirst) {
   EXPECT_FALSE(readFor(robot, *emu.world, 0.3).empty());
 }
 
+// Oracle: the world's robot and the SIP cycle's clock, not the host's: once the drive runs at the setpoint, every
+// SIP reports the commanded speed and lies one cycle of driving (speed x sip_period_s) beyond the one before; after
+// STOP the odometry's distance is the world's distance over ground.
 TEST(ArcosEmulated, DrivesAtTheCommandedSpeedAndTheOdometryAgreesWithTheWorld) {
   EmulatedPioneer emu(0.0);  // noise-free: the world is an exact oracle, to the SIP quantisation
   auto link = openAt(emu.port->path());
@@ -143,25 +193,48 @@ TEST(ArcosEmulated, DrivesAtTheCommandedSpeedAndTheOdometryAgreesWithTheWorld) {
   const double yaw0 = yawOf(emu.world->basePose(emu.world->now()));
 
   const double speed = 0.5;
-  const double t_start = emu.world->now();
   ASSERT_TRUE(robot.commandSpeed(speed));
-  // Longer than the 2 s watchdog: read()'s PULSEs must keep the robot going.
-  const auto driving = readFor(robot, *emu.world, 3.0);
-  const double t_stop = emu.world->now();
+  // Until the drive has reached the setpoint (0.5 m/s^2: about 1 s), then 25 SIP cycles (2.5 s: longer than the
+  // 2 s watchdog, so read()'s PULSEs must keep the robot going).
+  std::uint64_t cruise_from = 0;  // the first SIP built at the setpoint
+  auto driving = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    if (emu.device->driveSpeedMps() != speed) return false;
+    cruise_from = emu.device->sipsSent();
+    return true;
+  });
+  constexpr std::uint64_t kCruise = 25;
+  const auto cruise = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    return emu.device->sipsSent() >= cruise_from + kCruise + 1;
+  });
+  driving.insert(driving.end(), cruise.begin(), cruise.end());
   ASSERT_TRUE(robot.stop());
-  // Acceleration (0.5 m/s^2, 1 s) and braking after STOP take the same time: the distance is speed x time.
-  const auto braking = readFor(robot, *emu.world, 2.0);
+  // Until the drive has stopped, and then two SIPs built after it: the last one is where the robot stands.
+  std::uint64_t stopped_at = 0;
+  const auto braking = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>& read) {
+    if (stopped_at == 0 && emu.device->driveSpeedMps() == 0.0) stopped_at = emu.device->sipsSent();
+    return stopped_at > 0 && !read.empty() && emu.device->sipsSent() >= stopped_at + 2 &&
+           read.back().sip == emu.device->sentSips().back();
+  });
+  ASSERT_FALSE(braking.empty());
 
-  ASSERT_GE(driving.size(), 20u);
-  int cruising = 0;
-  for (const auto& r : driving) {
-    if (r.sample.t_s > t_start + 1.3) {
-      EXPECT_NEAR(r.sample.speed_m_s, speed, 0.001) << "at " << r.sample.t_s;
-      ++cruising;
+  const std::vector<std::uint64_t> numbers = sipNumbers(driving, emu);
+  ASSERT_EQ(numbers.size(), driving.size());
+  const arcos::ConversionFactors& f = emu.config.factors;
+  const double cycle_mm = speed * emu.config.sip_period_s * 1000.0;
+  int cruising = 0, steps = 0;
+  for (std::size_t k = 0; k < driving.size(); ++k) {
+    EXPECT_LE(driving[k].sample.speed_m_s, speed + 0.001) << "SIP " << numbers[k] << ": above the setpoint";
+    if (numbers[k] < cruise_from) continue;
+    EXPECT_NEAR(driving[k].sample.speed_m_s, speed, 0.001) << "SIP " << numbers[k];  // 1 mm/s: L VEL, R VEL
+    ++cruising;
+    // One cycle at the speed since the SIP before, to the counters' rounding (half a mm each, on each axis).
+    if (k > 0 && numbers[k - 1] + 1 == numbers[k] && numbers[k - 1] >= cruise_from) {
+      EXPECT_NEAR(stepMm(driving[k - 1], driving[k], f), cycle_mm, 1.5) << "SIP " << numbers[k];
+      ++steps;
     }
   }
-  EXPECT_GT(cruising, 5);
-  ASSERT_FALSE(braking.empty());
+  EXPECT_GE(cruising, static_cast<int>(kCruise)) << "every SIP sent at the setpoint came";
+  EXPECT_GE(steps, static_cast<int>(kCruise) - 1);
   EXPECT_EQ(braking.back().sample.speed_m_s, 0.0);
   {
     auto lock = emu.port->lock();
@@ -170,8 +243,7 @@ TEST(ArcosEmulated, DrivesAtTheCommandedSpeedAndTheOdometryAgreesWithTheWorld) {
   }
 
   const double driven = emu.groundM() - ground0;
-  EXPECT_NEAR(driven, speed * (t_stop - t_start), 0.05 + 0.05 * driven);  // the host's timing, generously
-  const double along_path = emu.world->pathDistance() - s0;               // horizontal: shorter on the incline
+  const double along_path = emu.world->pathDistance() - s0;  // horizontal: shorter on the incline
   EXPECT_LT(along_path, driven);
   EXPECT_GT(along_path, 0.95 * driven);
   // The odometry's distance is the wheels' distance over ground, to the millimetre counters.
@@ -184,35 +256,107 @@ TEST(ArcosEmulated, DrivesAtTheCommandedSpeedAndTheOdometryAgreesWithTheWorld) {
   const double yaw1 = yawOf(emu.world->basePose(emu.world->now()));
   EXPECT_NEAR(robot.pose().theta_rad, std::remainder(yaw1 - yaw0, 2 * M_PI), 0.005);
 
-  // Stopped: the world's robot stays where it is.
+  // Stopped: the world's robot stays where it is, SIP after SIP.
   const double s_stopped = emu.world->pathDistance();
-  EXPECT_FALSE(readFor(robot, *emu.world, 0.5).empty());
+  std::uint64_t still_from = 0;
+  const auto still = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>& read) {
+    if (still_from == 0) still_from = emu.device->sipsSent() + 1;
+    return read.size() >= 3 && emu.device->sipsSent() >= still_from + 3;
+  });
   EXPECT_EQ(emu.world->pathDistance(), s_stopped);
+  for (const auto& r : still) EXPECT_EQ(r.sample.speed_m_s, 0.0);
 }
 
+// Oracle: the scenario's encoder model (simulator.h), recovered from the SIPs at the setpoint. Their speed is
+// v (1 + slip) + noise: the white noise's sigma comes back from the differences of consecutive speeds (the slip
+// hardly moves in one cycle; its share, and the rounding's, are taken out), within 4 standard errors of the
+// variance for that many differences; the slip (one slowly varying draw over a few seconds) is the same in the
+// reported speeds and in the distance counters, and a draw of the scenario's sigma.
 TEST(ArcosEmulated, EncoderSlipAndNoiseComeFromTheScenario) {
-  EmulatedPioneer emu(1.0);
-  auto link = openAt(emu.port->path());
+  emulate::ArcosDeviceConfig fast;  // SIPs at 100 Hz on a 115200 baud line: hundreds of samples in seconds
+  fast.baud = 115200;
+  fast.sip_period_s = 0.01;
+  EmulatedPioneer emu(1.0, {}, fast);
+  const sim::SimulatorConfig& scenario = emu.world->simulator().config();
+  ASSERT_EQ(scenario.slip_model, sim::SlipModel::Constant) << "no grade slip in this oracle";
+  const double sigma_noise = scenario.odometry.speed_noise_m_s * scenario.noise_scale;
+  const double sigma_slip = scenario.odometry.slip_fraction * scenario.noise_scale;
+  ASSERT_GT(sigma_noise, 0.0);
+  ASSERT_GT(sigma_slip, 0.0);
+
+  auto link = openAt(emu.port->path(), fast.baud);
   arcos::Robot robot(*link, emu.options());
   ASSERT_TRUE(robot.connect());
   const double ground0 = emu.groundM();
-  ASSERT_TRUE(robot.commandSpeed(0.5));
-  const auto driving = readFor(robot, *emu.world, 2.5);
+  const double speed = 0.5;
+  ASSERT_TRUE(robot.commandSpeed(speed));
+  std::uint64_t cruise_from = 0;
+  auto readings = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    if (emu.device->driveSpeedMps() != speed) return false;
+    cruise_from = emu.device->sipsSent();
+    return true;
+  });
+  constexpr std::uint64_t kCruise = 400;
+  const auto cruise = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    return emu.device->sipsSent() >= cruise_from + kCruise + 1;
+  });
+  readings.insert(readings.end(), cruise.begin(), cruise.end());
+  const std::vector<std::uint64_t> numbers = sipNumbers(readings, emu);
+  ASSERT_EQ(numbers.size(), readings.size());
   ASSERT_TRUE(robot.stop());
-  readFor(robot, *emu.world, 2.0);
+  readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) { return emu.device->driveSpeedMps() == 0.0; });
+  readFor(robot, *emu.world, 0.1);
   const double driven = emu.groundM() - ground0;
-  const double slip_sigma = emu.world->simulator().config().odometry.slip_fraction;
-  // The odometry is off by the slip (slowly varying, so about one draw over a few seconds): within 4 sigma,
-  // and not exact.
-  EXPECT_NEAR(robot.distanceM() / driven, 1.0, 4 * slip_sigma);
-  EXPECT_GT(std::abs(robot.distanceM() - driven), 1e-4);
-  // The speeds scatter: white noise on top of the slip.
-  double max_jump = 0.0;
-  for (std::size_t k = 1; k < driving.size(); ++k) {
-    if (driving[k].sample.t_s > driving.front().sample.t_s + 1.3)
-      max_jump = std::max(max_jump, std::abs(driving[k].sample.speed_m_s - driving[k - 1].sample.speed_m_s));
+
+  // The SIPs at the setpoint, consecutive ones only.
+  std::vector<const arcos::SipReading*> at_speed;
+  for (std::size_t k = 0; k < readings.size(); ++k) {
+    if (numbers[k] < cruise_from) continue;
+    if (!at_speed.empty()) {
+      ASSERT_EQ(numbers[k], numbers[k - 1] + 1) << "a SIP at the setpoint was lost";
+    }
+    at_speed.push_back(&readings[k]);
   }
-  EXPECT_GT(max_jump, 0.0);
+  ASSERT_GE(at_speed.size(), kCruise);
+  const double n = static_cast<double>(at_speed.size());
+
+  // The noise: E[(v_k+1 - v_k)^2] / 2 = sigma_noise^2 + (v sigma_slip)^2 (1 - phi^2) / 2 + rounding, phi the slip's
+  // correlation over one cycle and the rounding that of (L VEL + R VEL) / 2 (two independent halves of a mm/s).
+  double sum_d2 = 0.0;
+  for (std::size_t k = 1; k < at_speed.size(); ++k) {
+    const double d = at_speed[k]->sample.speed_m_s - at_speed[k - 1]->sample.speed_m_s;
+    sum_d2 += d * d;
+  }
+  const double m = n - 1.0;
+  const double phi = std::exp(-fast.sip_period_s / scenario.slip_correlation_time_s);
+  const double quantum = emu.config.factors.vel_conv_mm_s / 1000.0;
+  const double rounding = 2.0 * quantum * quantum / 12.0 / 4.0;
+  const double slip_share = std::pow(speed * sigma_slip, 2) * (1.0 - phi * phi) / 2.0;
+  const double noise_var = sum_d2 / m / 2.0 - slip_share - rounding;
+  // Differences of white noise: var(d^2) = 8 sigma^4, neighbours' covariance 2 sigma^4, so the variance of the
+  // estimate is 3 sigma^4 / m.
+  const double noise_var_se = std::sqrt(3.0 / m) * sigma_noise * sigma_noise;
+  EXPECT_NEAR(noise_var, sigma_noise * sigma_noise, 4.0 * noise_var_se)
+      << "recovered sigma " << std::sqrt(std::max(0.0, noise_var)) << " m/s, configured " << sigma_noise << " from "
+      << m << " differences";
+
+  // The slip over those SIPs, twice: from the mean reported speed, and from the counters' distance against the
+  // world's (speed x cycle each, exactly). They differ by the noise's mean and the counters' rounding only.
+  double sum_v = 0.0;
+  for (const auto* r : at_speed) sum_v += r->sample.speed_m_s;
+  const double slip_from_speed = sum_v / n / speed - 1.0;
+  double counted_mm = 0.0;
+  for (std::size_t k = 1; k < at_speed.size(); ++k)
+    counted_mm += stepMm(*at_speed[k - 1], *at_speed[k], emu.config.factors);
+  const double world_mm = speed * fast.sip_period_s * 1000.0 * m;
+  const double slip_from_distance = counted_mm / world_mm - 1.0;
+  const double slip_se = sigma_noise / speed / std::sqrt(n) + 2.0 / world_mm;
+  EXPECT_NEAR(slip_from_speed, slip_from_distance, 4.0 * slip_se);
+  // A draw of the scenario's slip: within 4 sigma, and there (the counters resolve it).
+  EXPECT_LT(std::abs(slip_from_distance), 4.0 * sigma_slip);
+  EXPECT_GT(std::abs(slip_from_distance), 4.0 * slip_se) << "no slip in the counters";
+  // The whole run's odometry is off by about that slip.
+  EXPECT_NEAR(robot.distanceM() / driven, 1.0, 4 * sigma_slip);
 }
 
 TEST(ArcosEmulated, TheWatchdogStopsARobotWhoseClientWentSilent) {

@@ -234,19 +234,26 @@ std::vector<std::uint8_t> ArcosDevice::sip(double t_s) {
 }
 
 std::vector<std::uint8_t> ArcosDevice::poll(double t_s, bool /*line_idle*/) {
-  drive(t_s);
   std::vector<std::uint8_t> out;
-  while (!replies_.empty() && replies_.front().first <= t_s) {
-    out.insert(out.end(), replies_.front().second.begin(), replies_.front().second.end());
-    replies_.pop_front();
-  }
-  // The SIP cycle runs on its own clock, whatever the line carries (at 9600 baud a SIP takes 37 ms of 100).
-  if (open_ && t_s >= next_sip_s_) {
-    const std::vector<std::uint8_t> bytes = sip(t_s);
+  const auto sendRepliesDue = [&](double t) {
+    while (!replies_.empty() && replies_.front().first <= t) {
+      out.insert(out.end(), replies_.front().second.begin(), replies_.front().second.end());
+      replies_.pop_front();
+    }
+  };
+  // The SIP cycle runs on its own clock, whatever the line carries (at 9600 baud a SIP takes 37 ms of 100). A
+  // late poll (a busy machine) sends the SIP of every cycle it owes, each as of its cycle's time (the drive
+  // ramped up to then), so that the SIPs do not depend on how punctual the port's thread is.
+  while (open_ && next_sip_s_ <= t_s) {
+    const double t_sip = next_sip_s_;
+    drive(t_sip);
+    sendRepliesDue(t_sip);
+    const std::vector<std::uint8_t> bytes = sip(t_sip);
     out.insert(out.end(), bytes.begin(), bytes.end());
     next_sip_s_ += config_.sip_period_s;
-    if (next_sip_s_ < t_s) next_sip_s_ = t_s + config_.sip_period_s;
   }
+  drive(t_s);
+  sendRepliesDue(t_s);
   return out;
 }
 

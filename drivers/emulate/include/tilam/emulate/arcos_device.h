@@ -1,7 +1,8 @@
 #pragma once
 // An emulated Pioneer 3 with ARCOS: the robot's side of arcos/packet.h as a Device, driving an EmulatedWorld.
 // While it waits for a client it echoes SYNC0 and SYNC1 in order and answers SYNC2 with its name, class and
-// subclass; once connected, OPEN starts a SIP every sip_period_s, ENABLE switches the motors, VEL sets the
+// subclass; once connected, OPEN starts a SIP every sip_period_s (on the world's clock: a late poll sends every
+// SIP it owes, each as of its cycle's time), ENABLE switches the motors, VEL sets the
 // forward speed (reached with the scenario's acceleration), STOP decelerates, E_STOP stops at once, CLOSE ends
 // the connection (the robot decelerates to a stop, motors off). The watchdog halts the robot (with the normal
 // deceleration) when the client sent nothing for watchdog_s, and resumes the setpoint when it talks again.
