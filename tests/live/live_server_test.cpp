@@ -585,6 +585,9 @@ TEST(LiveServer, OversizedMessageClosesWith1009) {
   EXPECT_TRUE(waitUntil([&] { return healthy.hasPayload("after"); }));
 }
 
+// Oracle: the server's own count of what it published. While one client never reads, the others receive every
+// frame published in the same interval (a burst that cannot fill their buffers, so none of it may be dropped for
+// them), in order; the stalled one, its buffer over the limit, is sent none of them and loses all but the newest.
 TEST(LiveServer, SlowClientLosesStaleFramesWhileOthersKeepTheirRate) {
   LiveServerSettings settings = testSettings();
   settings.max_buffered_bytes_per_client = 512 * 1024;
@@ -592,55 +595,73 @@ TEST(LiveServer, SlowClientLosesStaleFramesWhileOthersKeepTheirRate) {
   ASSERT_TRUE(server);
   const ChannelId scan = server->addChannel(jsonChannel("/scan"), {false, 1});
   RecordingClient healthy(server->port());
+  RecordingClient other(server->port());
   RawWebSocket::Options stall;
   stall.receive_buffer_bytes = 4096;
   auto stalled = RawWebSocket::connect(server->port(), stall);
   ASSERT_TRUE(stalled);
   ASSERT_EQ(stalled->httpStatus(), 101);
   ASSERT_TRUE(stalled->send(1, encodeSubscribe({{0, scan}})));  // and never reads again
-  ASSERT_TRUE(waitUntil([&] { return totalSubscriptions(*server) == 2; }));
+  ASSERT_TRUE(waitUntil([&] { return totalSubscriptions(*server) == 3; }));
 
   constexpr std::size_t kPayloadBytes = 256 * 1024;
   std::mt19937 rng(11);
   const std::string payload = randomPayload(rng, kPayloadBytes);
-  // Paced by the healthy client: it must get every message, so it drops none.
+  // Fills the stalled client's buffer past the limit, paced by the healthy clients (so they drop none).
   constexpr int kPaced = 200;
   for (int i = 0; i < kPaced; ++i) {
     server->publish(scan, i, payload);
-    ASSERT_TRUE(waitUntil([&] { return healthy.count() == std::size_t(i) + 1; })) << i;
+    ASSERT_TRUE(waitUntil([&] { return healthy.count() == std::size_t(i) + 1 && other.count() == std::size_t(i) + 1; }))
+        << i;
   }
   const std::string stalled_address = stalled->localAddress();
-  for (const auto& c : server->stats().clients) {
+  const auto before = server->stats();
+  for (const auto& c : before.clients) {
     if (c.address == stalled_address) {
       EXPECT_GT(c.messages_dropped, 0u);
     } else {
-      EXPECT_EQ(c.messages_dropped, 0u) << "the healthy client";
+      EXPECT_EQ(c.messages_dropped, 0u) << "a healthy client";
       EXPECT_EQ(c.messages_sent, std::uint64_t(kPaced));
     }
   }
-  // A burst: publish returns for every message whatever the stalled client does.
-  constexpr int kBurst = 1000;
-  int returned = 0;
-  for (int i = 0; i < kBurst; ++i) {
-    server->publish(scan, kPaced + i, i + 1 == kBurst ? "last" : "burst");
-    ++returned;
-  }
-  EXPECT_EQ(returned, kBurst);
-  ASSERT_TRUE(waitUntil([&] { return healthy.hasPayload("last"); }));
-  ASSERT_TRUE(waitUntil([&] { return server->stats().messages_published == std::uint64_t(kPaced + kBurst); }));
 
-  const auto stats = server->stats();
-  ASSERT_EQ(stats.clients.size(), 2u);
+  // The measured interval: a burst as fast as publish returns. 1000 frames of ~20 bytes cannot fill a healthy
+  // client's 512 KiB however late it reads, so each must get all of them.
+  constexpr int kBurst = 1000;
+  for (int i = 0; i < kBurst; ++i) server->publish(scan, kPaced + i, "burst " + std::to_string(i));
+  ASSERT_TRUE(waitUntil([&] { return server->stats().messages_published == std::uint64_t(kPaced + kBurst); }));
+  const std::string last = "burst " + std::to_string(kBurst - 1);
+  ASSERT_TRUE(waitUntil([&] { return healthy.hasPayload(last) && other.hasPayload(last); }));
+  const auto after = server->stats();
+  const std::uint64_t published = after.messages_published - before.messages_published;
+  EXPECT_EQ(published, std::uint64_t(kBurst));
+  for (RecordingClient* client : {&healthy, &other}) {
+    const auto received = client->received();
+    ASSERT_EQ(received.size(), std::size_t(kPaced) + published) << "every frame published in the burst";
+    for (int i = 0; i < kBurst; ++i)
+      ASSERT_EQ(received[std::size_t(kPaced + i)].payload, "burst " + std::to_string(i)) << "in order, none twice";
+  }
+  ASSERT_EQ(after.clients.size(), 3u);
   bool seen_stalled = false;
-  for (const auto& c : stats.clients) {
+  const auto find = [&](const LiveServerStats& stats, const std::string& address) {
+    for (const auto& c : stats.clients)
+      if (c.address == address) return c;
+    ADD_FAILURE() << "no client " << address;
+    return stats.clients.front();
+  };
+  for (const auto& c : after.clients) {
+    const auto& b = find(before, c.address);
     if (c.address == stalled_address) {
       seen_stalled = true;
-      EXPECT_GT(c.messages_dropped, 0u);
+      // Sent none of the burst; every frame but the newest (still queued) dropped, and the one queued before.
+      EXPECT_EQ(c.messages_sent, b.messages_sent);
+      EXPECT_GE(c.messages_dropped - b.messages_dropped, published - 1);
+      EXPECT_LE(c.messages_dropped - b.messages_dropped, published);
       // below the limit before each send, so at most one frame over it
       EXPECT_LE(c.max_buffered_bytes, settings.max_buffered_bytes_per_client + kPayloadBytes + 13);
-      EXPECT_LT(c.messages_sent, std::uint64_t(kPaced));
     } else {
-      EXPECT_EQ(c.messages_sent, healthy.count()) << "sent and received counts of the healthy client";
+      EXPECT_EQ(c.messages_sent - b.messages_sent, published) << "a healthy client's rate: all that was published";
+      EXPECT_EQ(c.messages_dropped, 0u);
     }
   }
   EXPECT_TRUE(seen_stalled) << stalled_address;
