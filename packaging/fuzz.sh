@@ -9,6 +9,8 @@
 #   FUZZ_SECONDS=20                    time per target (-max_total_time)
 #   FUZZ_TIMEOUT_S=10 FUZZ_RSS_MB=2048 per-input time limit and memory limit
 #   FUZZ_JOBS=$(nproc)                 targets fuzzed at the same time
+#   TILAM_TEST_DATA_DIR=../shared/data the real test data (README "Test data"): where it is, the first 64 KiB of
+#                                      its files join the seeds of the readers of their formats
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 
@@ -31,6 +33,23 @@ else
   mapfile -t targets < <(cd tests/fuzz && ls fuzz_*.cpp | sed 's/^fuzz_//; s/\.cpp$//')
 fi
 
+data=${TILAM_TEST_DATA_DIR:-../shared/data}
+
+# The real files that seed a target, where the test data is present (none otherwise).
+real_seeds() {
+  local pattern
+  case $1 in
+    pcd) pattern="koide3-gicp-pair/*.pcd" ;;
+    text_cloud) pattern="libpointmatcher-car-pair/car_cloud*.csv" ;;
+    uos_3d) pattern="3dtk-dat-uos/scan000.3d" ;;
+    uos_pose) pattern="3dtk-dat-uos/*.pose" ;;
+    kitti_bin) pattern="kitti00-semantickitti-6frames/000000.bin" ;;
+    transform) pattern="koide3-gicp-pair/*gicp_*.txt" ;;
+    *) return 0 ;;
+  esac
+  compgen -G "${data}/${pattern}" || true
+}
+
 work=$(mktemp -d)
 trap 'rm -rf "${work}"' EXIT
 
@@ -39,6 +58,8 @@ fuzz_one() {
   local t=$1 corpus="${work}/${1}" log="${build}/findings/${1}/fuzz.log" start=${SECONDS} status=0 dict=()
   mkdir -p "${corpus}" "${build}/findings/${t}"
   cp tests/fuzz/corpus/"${t}"/* "${corpus}/"
+  local f
+  while IFS= read -r f; do head -c 65536 "${f}" >"${corpus}/real_$(basename "${f}")"; done < <(real_seeds "${t}")
   [ -f "tests/fuzz/dict/${t}.dict" ] && dict=(-dict="tests/fuzz/dict/${t}.dict")
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 ASAN_OPTIONS=detect_leaks=1 \
     "${build}/tests/fuzz/fuzz_${t}" "${corpus}" "${dict[@]}" -max_total_time="${seconds}" \
