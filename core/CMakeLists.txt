@@ -1,6 +1,6 @@
 # tilam::core -- data model and algorithms. Eigen and the standard library only: no Qt, VTK or PCL
 # (tests/core/layering checks this).
-tilam_library(core SOURCES
+set(core_sources
   src/format.cpp
   src/ground/ground_filter.cpp
   src/ground/ground_split.cpp
@@ -32,4 +32,8 @@ tilam_library(core SOURCES
   src/terrain/terrain_mesh.cpp
   src/trajectory.cpp
 )
+if(TILAM_FUZZ)
+  set(core_sources ${TILAM_FUZZ_CORE_SOURCES})  # what the fuzzed readers link (tests/fuzz/FuzzFlags.cmake)
+endif()
+tilam_library(core SOURCES ${core_sources})
 target_link_libraries(tilam_core PUBLIC Eigen3::Eigen PRIVATE TBB::tbb Threads::Threads)

@@ -7,7 +7,7 @@ find_package(PNG 1.6 REQUIRED)
 find_package(TIFF 4.5 REQUIRED)
 find_package(Freetype 2.12 REQUIRED)
 
-tilam_library(io SOURCES
+set(io_sources
   src/atomic_file.cpp
   src/cloud_readers.cpp
   src/cloud_text.cpp
@@ -29,6 +29,10 @@ tilam_library(io SOURCES
   src/transform_file.cpp
   src/tum.cpp
 )
+if(TILAM_FUZZ)
+  set(io_sources ${TILAM_FUZZ_IO_SOURCES})  # what the fuzzed readers link (tests/fuzz/FuzzFlags.cmake)
+endif()
+tilam_library(io SOURCES ${io_sources})
 target_link_libraries(tilam_io
   PUBLIC tilam::core
   PRIVATE nlohmann_json::nlohmann_json liblzf::liblzf PNG::PNG TIFF::TIFF Freetype::Freetype)
