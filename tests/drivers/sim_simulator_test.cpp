@@ -11,6 +11,7 @@
 #include "tilam/drivers/sim/laser.h"
 #include "tilam/drivers/sim/robot_on_terrain.h"
 #include "tilam/drivers/sim/simulator.h"
+#include "tilam/drivers/sim/world.h"
 
 namespace tilam::sim {
 namespace {
@@ -255,14 +256,46 @@ TEST_F(SimPaper, ThreeScansAtZeroSixAndTwelveMetres) {
   EXPECT_NEAR(simulator_->pathDistance(simulator_->duration_s()), 15.0, 1e-6);
 }
 
-TEST_F(SimPaper, ScanPointCountsArePlausible) {
-  for (const Scan& scan : session_->scans) {
-    EXPECT_GT(scan.cloud_L.size(), 20000u);
-    EXPECT_LT(scan.cloud_L.size(), 58121u);  // 361 lines x 161 beams
-    const auto ground =
-        static_cast<std::size_t>(std::count(scan.cloud_L.label.begin(), scan.cloud_L.label.end(), PointLabel::Ground));
-    EXPECT_GT(ground, scan.cloud_L.size() / 2);
-    EXPECT_GT(scan.cloud_L.size() - ground, 2000u) << "trees must give ICP something to hold on to";
+// The points of each scan against an independent count of the rays that meet a surface within range: every
+// turntable step and beam of the fan cast from the true laser pose at the scan's start (eq. 1-3 directions),
+// the true range in [range_min, range_max]. The simulator drops a return with the scenario's dropout
+// probability and adds range noise, so a ray whose true range lies within 5 sigma of a limit may go either
+// way: the count must lie within the dropout's binomial spread (4 sigma) of the expected one, widened by those
+// rays. The ground points are compared the same way with the rays that hit the terrain.
+TEST_F(SimPaper, ScanPointCountsAreTheRaysThatHitWithinRange) {
+  const LaserSensor& laser = session_->manifest.laser;
+  const double p = simulator_->config().laser_dropout_probability;
+  const double margin = 5.0 * laser.range_noise_m;
+  const int lines = turntableLineCount(laser), beams = beamCount(laser);
+  for (std::size_t k = 0; k < session_->scans.size(); ++k) {
+    const Eigen::Isometry3d T_W_L =
+        simulator_->truePose(session_->manifest.scans[k].t_s) * session_->manifest.robot.T_B_L;
+    double hits = 0.0, ground_hits = 0.0, ambiguous = 0.0;
+    for (int i = 0; i < lines; ++i) {
+      const double phi = (laser.turntable_min_deg + i * laser.turntable_step_deg) * kDeg;
+      for (int j = 0; j < beams; ++j) {
+        const double gamma = (laser.beam_min_deg + j * laser.beam_step_deg) * kDeg;
+        const Eigen::Vector3d d_W = T_W_L.linear() * laserPointFromRaw(1.0, gamma, phi, laser.convention);
+        const std::optional<Hit> hit =
+            simulator_->world().castRay(T_W_L.translation(), d_W.normalized(), laser.range_max_m + margin);
+        if (!hit) continue;
+        const double r = hit->range_m;
+        if (std::abs(r - laser.range_min_m) < margin || std::abs(r - laser.range_max_m) < margin) ambiguous += 1.0;
+        if (r < laser.range_min_m || r > laser.range_max_m) continue;
+        hits += 1.0;
+        if (hit->surface == SurfaceClass::Ground) ground_hits += 1.0;
+      }
+    }
+    const Scan& scan = session_->scans[k];
+    const double n = static_cast<double>(scan.cloud_L.size());
+    const double ground =
+        static_cast<double>(std::count(scan.cloud_L.label.begin(), scan.cloud_L.label.end(), PointLabel::Ground));
+    const auto bound = [&](double rays) { return 4.0 * std::sqrt(rays * p * (1.0 - p)) + ambiguous + 1.0; };
+    EXPECT_NEAR(n, hits * (1.0 - p), bound(hits)) << "scan " << k << ": " << hits << " rays hit within range";
+    EXPECT_NEAR(ground, ground_hits * (1.0 - p), bound(ground_hits)) << "scan " << k;
+    // What the scan must hold for the pipeline: mostly ground, and trees for ICP to hold on to.
+    EXPECT_GT(ground, n / 2) << "scan " << k;
+    EXPECT_GT(n - ground, 2000.0) << "scan " << k << ": trees must give ICP something to hold on to";
   }
 }
 

@@ -122,11 +122,44 @@ class MainWindowTest : public ::testing::Test {
   std::unique_ptr<MainWindow> window_;
 };
 
+// The window opens on TILAM's global map: the map of the run made again with its default parameters, point for
+// point, and a map of the scans that run merged (each point's line is the scan it came from; no scan gives more
+// points than it has, every merged scan gives some, no other scan any).
 TEST_F(MainWindowTest, OpensASessionAndShowsItsMap) {
   ASSERT_TRUE(openSession());
   EXPECT_TRUE(window_->document()->isSession());
   ASSERT_EQ(window_->sceneView()->scenes().size(), 1u);
-  EXPECT_GT(window_->sceneView()->scenes().front().numPoints(), 10000u);
+  const inspector::Scene& shown = window_->sceneView()->scenes().front();
+  const std::shared_ptr<const PipelineResult> tilam = rerun(LocalizationMethod::Tilam);
+  ASSERT_NE(tilam, nullptr);
+  ASSERT_EQ(shown.clouds.size(), 1u);
+  const PointCloud& map = shown.clouds.front().cloud;
+  ASSERT_FALSE(map.empty());
+  EXPECT_EQ(map.points, tilam->map_W.points);
+  EXPECT_EQ(map.label, tilam->map_W.label);
+  EXPECT_EQ(shown.numPoints(), tilam->map_W.size());
+
+  const Session& session = *widgets_test::session();
+  ASSERT_EQ(map.line.size(), map.size());
+  std::vector<std::size_t> from(session.scans.size(), 0);
+  for (const std::int32_t k : map.line) {
+    ASSERT_TRUE(k >= 0 && static_cast<std::size_t>(k) < from.size()) << k;
+    ++from[k];
+  }
+  int merged = 0;
+  for (const ScanOutcome& s : tilam->scans) {
+    const std::size_t k = static_cast<std::size_t>(s.scan_index);
+    ASSERT_LT(k, from.size());
+    EXPECT_LE(from[k], session.scans[k].cloud_L.size()) << "scan " << k;
+    if (s.merged) {
+      ++merged;
+      EXPECT_GT(from[k], 0u) << "merged scan " << k << " gave the map no point";
+    } else {
+      EXPECT_EQ(from[k], 0u) << "scan " << k << " is not merged but is in the map";
+    }
+  }
+  EXPECT_GE(merged, 2);
+  EXPECT_NE(shown.title.find(std::to_string(merged) + " scans"), std::string::npos) << shown.title;
   EXPECT_TRUE(dialogs().empty());
 }
 
