@@ -23,25 +23,11 @@ Session simulateSession(sim::SimulatorConfig config) {
   return std::move(session).value();
 }
 
-// One measurement into the pipeline (ground truth and markers are not its input).
-Status feed(OnlinePipeline& pipeline, const Session& session, const sim::SensorEvent& e) {
-  switch (e.kind) {
-    case sim::SensorEvent::Kind::Scan:
-      return pipeline.addScan(session.manifest.scans[e.index], session.scans[e.index]);
-    case sim::SensorEvent::Kind::Imu:
-      return pipeline.addImu(session.imu[e.index]);
-    case sim::SensorEvent::Kind::Odometry:
-      return pipeline.addOdometry(session.odometry[e.index]);
-    default:
-      return Status::ok();
-  }
-}
-
 PipelineResult runOnline(const Session& session, const PipelineSettings& settings) {
   Result<OnlinePipeline> pipeline = OnlinePipeline::create(session.manifest, settings);
   EXPECT_TRUE(pipeline) << pipeline.message();
   for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
-    const Status s = feed(*pipeline, session, e);
+    const Status s = sim::feed(*pipeline, session, e);
     EXPECT_TRUE(s) << s.message();
   }
   EXPECT_TRUE(pipeline->finish());
@@ -90,7 +76,7 @@ TEST(OnlinePipeline, LatestScanAndMapFollowTheMerges) {
   EXPECT_TRUE(pipeline->latestScan().empty());
   std::size_t scans_seen = 0;
   for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
-    const Status s = feed(*pipeline, session, e);
+    const Status s = sim::feed(*pipeline, session, e);
     ASSERT_TRUE(s) << s.message();
     const std::vector<ScanOutcome>& scans = pipeline->result().scans;
     if (scans.size() == scans_seen) continue;
@@ -182,7 +168,7 @@ TEST(OnlinePipeline, TheIcpTargetIsTheMapNearTheScanAndCroppingChangesNothing) {
 std::size_t feedUntilScans(OnlinePipeline& pipeline, const Session& session,
                            const std::vector<sim::SensorEvent>& events, std::size_t next, std::size_t count) {
   for (; next < events.size() && pipeline.result().scans.size() < count; ++next) {
-    const Status s = feed(pipeline, session, events[next]);
+    const Status s = sim::feed(pipeline, session, events[next]);
     EXPECT_TRUE(s) << s.message();
   }
   return next;
@@ -211,7 +197,7 @@ TEST(OnlinePipeline, ARequestedScanIsUsedWhateverTheSpacing) {
       pipeline->requestScan();  // two requests before one scan are one
       EXPECT_TRUE(pipeline->scanRequested());
     }
-    ASSERT_TRUE(feed(*pipeline, session, e));
+    ASSERT_TRUE(sim::feed(*pipeline, session, e));
     if (is_k) {
       EXPECT_FALSE(pipeline->scanRequested());
     }
@@ -305,7 +291,7 @@ TEST(OnlinePipeline, MergeLatestRegistersASkippedScanNearTheTruth) {
 
   // The run goes on (`after` refers into the growing outcome list); the final map holds the merged scan.
   const int k = after.scan_index;
-  for (; next < events.size(); ++next) ASSERT_TRUE(feed(*pipeline, session, events[next]));
+  for (; next < events.size(); ++next) ASSERT_TRUE(sim::feed(*pipeline, session, events[next]));
   ASSERT_TRUE(pipeline->finish());
   EXPECT_TRUE(pipeline->result().scans[1].merged_on_request);
   EXPECT_TRUE(std::any_of(pipeline->result().map_W.line.begin(), pipeline->result().map_W.line.end(),

@@ -60,19 +60,6 @@ const Session& shortSession() {
   return session;
 }
 
-Status feed(OnlinePipeline& pipeline, const Session& session, const sim::SensorEvent& e) {
-  switch (e.kind) {
-    case sim::SensorEvent::Kind::Scan:
-      return pipeline.addScan(session.manifest.scans[e.index], session.scans[e.index]);
-    case sim::SensorEvent::Kind::Imu:
-      return pipeline.addImu(session.imu[e.index]);
-    case sim::SensorEvent::Kind::Odometry:
-      return pipeline.addOdometry(session.odometry[e.index]);
-    default:
-      return Status::ok();
-  }
-}
-
 // The robot's channels and services on a server, with one raw client that has read what the server advertised.
 class RobotOnLoopback {
  public:
@@ -310,7 +297,7 @@ TEST(RobotJsonSchemas, TheStatusFitsItsSchemaInEveryStateWithAndWithoutItsOption
     // During the run: after every scan, until a registration has run.
     std::size_t scans = 0;
     for (const sim::SensorEvent& e : sim::arrivalOrder(session)) {
-      ASSERT_TRUE(feed(*pipeline, session, e));
+      ASSERT_TRUE(sim::feed(*pipeline, session, e));
       if (pipeline->result().scans.size() == scans) continue;
       scans = pipeline->result().scans.size();
       robot.publisher().publishStatus(*pipeline, "running");
@@ -374,7 +361,7 @@ TEST(RobotJsonSchemas, TheServiceResponsesFitTheirSchemasWithAndWithoutTheirOpti
   EXPECT_FALSE(response->contains("eta_s"));
 
   // merge_now on the run's last scan (skipped by the spacing): the registration runs.
-  for (const sim::SensorEvent& e : sim::arrivalOrder(session)) ASSERT_TRUE(feed(*pipeline, session, e));
+  for (const sim::SensorEvent& e : sim::arrivalOrder(session)) ASSERT_TRUE(sim::feed(*pipeline, session, e));
   ASSERT_TRUE(pipeline->finish());
   ASSERT_FALSE(pipeline->result().scans.back().merged);
   const robot::RobotServices::Context finished{*pipeline, "finished", {}};

@@ -23,4 +23,19 @@ std::vector<SensorEvent> arrivalOrder(const Session& session) {
   return events;
 }
 
+Status feed(OnlinePipeline& pipeline, const Session& session, const SensorEvent& event) {
+  switch (event.kind) {
+    case SensorEvent::Kind::Scan:
+      return pipeline.addScan(session.manifest.scans[event.index], session.scans[event.index]);
+    case SensorEvent::Kind::Imu:
+      return pipeline.addImu(session.imu[event.index]);
+    case SensorEvent::Kind::Odometry:
+      return pipeline.addOdometry(session.odometry[event.index]);
+    case SensorEvent::Kind::GroundTruth:
+    case SensorEvent::Kind::Marker:
+      break;
+  }
+  return Status::ok();
+}
+
 }  // namespace tilam::sim

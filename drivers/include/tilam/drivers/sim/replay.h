@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "tilam/core/pipeline/pipeline.h"
 #include "tilam/core/session.h"
 
 namespace tilam::sim {
@@ -21,5 +22,9 @@ struct SensorEvent {
 /// waits for the encoder speed), ground truth and markers last. OnlinePipeline fed in this order gives
 /// runPipeline's result.
 std::vector<SensorEvent> arrivalOrder(const Session& session);
+
+/// Hands one event of `session` to `pipeline`: a scan, an IMU or an odometry sample; ground truth and markers
+/// are not its input (ok, nothing done). The pipeline's error when it refuses the measurement.
+Status feed(OnlinePipeline& pipeline, const Session& session, const SensorEvent& event);
 
 }  // namespace tilam::sim
