@@ -22,9 +22,10 @@ cmake --build --preset ci -j "${jobs}"
 cmake --build --preset ci --target format-check
 phase_done build
 
-# One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections.
+# One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections. Twice as many
+# tests as cores: the longest ones mostly wait on emulated devices and robots running in real time.
 xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \
-  ctest --preset ci -j "${jobs}" --timeout 600
+  ctest --preset ci -j "$((2 * jobs))" --timeout 600
 phase_done ctest
 packaging/fuzz.sh  # every reader of outside bytes under libFuzzer, ASan and UBSan, 20 s each
 phase_done fuzz

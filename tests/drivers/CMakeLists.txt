@@ -93,7 +93,8 @@ tilam_target_defaults(driver_asan_tests)
 target_include_directories(driver_asan_tests PRIVATE ${asan_includes})
 set(asan_flags -fsanitize=address,undefined -fno-sanitize-recover=undefined)
 # GCC 12's -Wmaybe-uninitialized gives false positives on std::variant under the sanitizers' instrumentation.
-target_compile_options(driver_asan_tests PRIVATE -O1 -g -fno-omit-frame-pointer ${asan_flags} -D_GLIBCXX_ASSERTIONS
+# -g1: line tables, enough for the sanitizers' stack traces (file, line, function), at half the compile time of -g.
+target_compile_options(driver_asan_tests PRIVATE -O1 -g1 -fno-omit-frame-pointer ${asan_flags} -D_GLIBCXX_ASSERTIONS
                                                  -Wno-maybe-uninitialized)
 target_link_options(driver_asan_tests PRIVATE ${asan_flags})
 target_include_directories(driver_asan_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests)
