@@ -22,10 +22,11 @@ cmake --build --preset ci -j "${jobs}"
 cmake --build --preset ci --target format-check
 phase_done build
 
-# One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections. Twice as many
-# tests as cores: the longest ones mostly wait on emulated devices and robots running in real time.
+# One Xvfb for the whole suite; -noreset keeps it up between the parallel tests' connections. One test per core:
+# at twice that, LiveWindow.ShowsEveryLiveViewOfTheFinalStateWithItsColours once lost the terrain of the final
+# state (its snapshot is taken when the run ends, before every latched topic may have arrived).
 xvfb-run -a -s "-screen 0 1280x1024x24 -noreset" \
-  ctest --preset ci -j "$((2 * jobs))" --timeout 600
+  ctest --preset ci -j "${jobs}" --timeout 600
 phase_done ctest
 packaging/fuzz.sh  # every reader of outside bytes under libFuzzer, ASan and UBSan, 20 s each
 phase_done fuzz
