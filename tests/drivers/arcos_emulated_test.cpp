@@ -92,6 +92,27 @@ std::vector<arcos::SipReading> readUntil(arcos::Robot& robot, EmulatedPioneer& e
   }
 }
 
+// Commands `speed`, reads until the emulated drive is at it, then `cycles` more SIP cycles. Every reading, and
+// the device's number of the first SIP built at the setpoint.
+struct Cruise {
+  std::vector<arcos::SipReading> readings;
+  std::uint64_t cruise_from = 0;
+};
+Cruise cruiseAt(arcos::Robot& robot, EmulatedPioneer& emu, double speed, std::uint64_t cycles) {
+  Cruise c;
+  EXPECT_TRUE(robot.commandSpeed(speed));
+  c.readings = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    if (emu.device->driveSpeedMps() != speed) return false;
+    c.cruise_from = emu.device->sipsSent();
+    return true;
+  });
+  const auto more = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
+    return emu.device->sipsSent() >= c.cruise_from + cycles + 1;
+  });
+  c.readings.insert(c.readings.end(), more.begin(), more.end());
+  return c;
+}
+
 // The device's number of each reading (0: the first SIP it sent), found in order in its log of SIPs sent.
 std::vector<std::uint64_t> sipNumbers(const std::vector<arcos::SipReading>& readings, EmulatedPioneer& emu) {
   auto lock = emu.port->lock();
@@ -193,20 +214,12 @@ TEST(ArcosEmulated, DrivesAtTheCommandedSpeedAndTheOdometryAgreesWithTheWorld) {
   const double yaw0 = yawOf(emu.world->basePose(emu.world->now()));
 
   const double speed = 0.5;
-  ASSERT_TRUE(robot.commandSpeed(speed));
   // Until the drive has reached the setpoint (0.5 m/s^2: about 1 s), then 25 SIP cycles (2.5 s: longer than the
   // 2 s watchdog, so read()'s PULSEs must keep the robot going).
-  std::uint64_t cruise_from = 0;  // the first SIP built at the setpoint
-  auto driving = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
-    if (emu.device->driveSpeedMps() != speed) return false;
-    cruise_from = emu.device->sipsSent();
-    return true;
-  });
   constexpr std::uint64_t kCruise = 25;
-  const auto cruise = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
-    return emu.device->sipsSent() >= cruise_from + kCruise + 1;
-  });
-  driving.insert(driving.end(), cruise.begin(), cruise.end());
+  Cruise cruise = cruiseAt(robot, emu, speed, kCruise);
+  std::vector<arcos::SipReading>& driving = cruise.readings;
+  const std::uint64_t cruise_from = cruise.cruise_from;
   ASSERT_TRUE(robot.stop());
   // Until the drive has stopped, and then two SIPs built after it: the last one is where the robot stands.
   std::uint64_t stopped_at = 0;
@@ -289,18 +302,10 @@ TEST(ArcosEmulated, EncoderSlipAndNoiseComeFromTheScenario) {
   ASSERT_TRUE(robot.connect());
   const double ground0 = emu.groundM();
   const double speed = 0.5;
-  ASSERT_TRUE(robot.commandSpeed(speed));
-  std::uint64_t cruise_from = 0;
-  auto readings = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
-    if (emu.device->driveSpeedMps() != speed) return false;
-    cruise_from = emu.device->sipsSent();
-    return true;
-  });
   constexpr std::uint64_t kCruise = 400;
-  const auto cruise = readUntil(robot, emu, [&](const std::vector<arcos::SipReading>&) {
-    return emu.device->sipsSent() >= cruise_from + kCruise + 1;
-  });
-  readings.insert(readings.end(), cruise.begin(), cruise.end());
+  Cruise cruise = cruiseAt(robot, emu, speed, kCruise);
+  const std::vector<arcos::SipReading>& readings = cruise.readings;
+  const std::uint64_t cruise_from = cruise.cruise_from;
   const std::vector<std::uint64_t> numbers = sipNumbers(readings, emu);
   ASSERT_EQ(numbers.size(), readings.size());
   ASSERT_TRUE(robot.stop());
