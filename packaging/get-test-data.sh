@@ -115,6 +115,11 @@ fetch() {  # fetch URL OUT
 }
 
 if [ "${check_only}" -eq 0 ]; then
+  if is_wanted kitti00-semantickitti-6frames; then
+    echo "get-test-data: kitti00-semantickitti-6frames is KITTI's data (CC BY-NC-SA 3.0) with SemanticKITTI's labels"
+    echo "  (CC BY-NC-SA 4.0): non-commercial use only. KITTI's own site hands it out after a registration; these"
+    echo "  six frames are the copies that the SqueezeSegV3 and Patchwork++ repositories publish."
+  fi
   fetched=0 kept=0
   for s in "${sources[@]}"; do
     IFS='|' read -r d f p how <<<"${s}"
