@@ -1,6 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# How GoogleTest prints a skipped case: CTest reports a case whose output matches as skipped, not passed.
+set(TILAM_GTEST_SKIPPED "\\[  SKIPPED \\]")
+
 # tilam_test_definitions(<target>): where a test finds its inputs and puts its outputs.
 function(tilam_test_definitions target)
   target_compile_definitions(${target} PRIVATE
@@ -21,7 +24,7 @@ function(tilam_add_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   tilam_test_definitions(${name})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS "${ARG_LABELS}" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]")
+                       PROPERTIES LABELS "${ARG_LABELS}" SKIP_REGULAR_EXPRESSION "${TILAM_GTEST_SKIPPED}")
 endfunction()
 
 add_subdirectory(core)

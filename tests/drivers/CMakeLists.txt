@@ -102,7 +102,7 @@ tilam_test_definitions(driver_asan_tests)
 target_link_libraries(driver_asan_tests PRIVATE tilam::core tilam::io Qt5::SerialPort TBB::tbb Threads::Threads util
                                                 nlohmann_json::nlohmann_json GTest::gtest GTest::gtest_main)
 gtest_discover_tests(driver_asan_tests TEST_PREFIX "asan." DISCOVERY_TIMEOUT 60
-                     PROPERTIES LABELS "drivers;asan" SKIP_REGULAR_EXPRESSION "\\[  SKIPPED \\]"
+                     PROPERTIES LABELS "drivers;asan" SKIP_REGULAR_EXPRESSION "${TILAM_GTEST_SKIPPED}"
                                 ENVIRONMENT "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
 
 # The terrain's observability of position (core) on simulated sessions: the node map against the true surface,
